@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.18)
+project(sphtest_engine LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+# Eigen: a system install if there is one, else the headers cmeel-eigen puts
+# under site-packages/cmeel.prefix (a build requirement in pyproject.toml).
+find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c "import sysconfig, os; print(os.path.join(sysconfig.get_paths()['purelib'], 'cmeel.prefix'))"
+  OUTPUT_VARIABLE CMEEL_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE)
+list(APPEND CMAKE_PREFIX_PATH "${CMEEL_PREFIX}")
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -m pybind11 --cmakedir
+  OUTPUT_VARIABLE pybind11_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)
+find_package(pybind11 CONFIG REQUIRED)
+find_package(OpenMP)
+
+pybind11_add_module(_engine
+  cpp/cells.cpp
+  cpp/density.cpp
+  cpp/forces.cpp
+  cpp/timestep.cpp
+  cpp/simulation.cpp
+  cpp/bindings.cpp)
+target_link_libraries(_engine PRIVATE Eigen3::Eigen)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(_engine PRIVATE OpenMP::OpenMP_CXX)
+endif()
+target_compile_options(_engine PRIVATE -O3 -Wall -Wextra -Wno-unused-parameter)
+install(TARGETS _engine DESTINATION sphtest)

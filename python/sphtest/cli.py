@@ -1,0 +1,50 @@
+"""The ``sphtest`` command line: one click command per verb.
+
+Each verb lives in ``sphtest/commands/<verb>.py`` and exposes a click command
+named ``command``; this file only groups them and turns user errors into one line.
+"""
+from __future__ import annotations
+
+import importlib
+import sys
+
+import click
+
+from . import __version__
+from .errors import UserError
+
+# Verbs in the order ``sphtest --help`` lists them.
+_COMMANDS = [
+    "check",
+]
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="sphtest")
+def cli():
+    """sphtest: make glasses and ICs, run SPH tests, score them against exact solutions."""
+
+
+for _name in _COMMANDS:
+    _module = importlib.import_module(f".commands.{_name}", __package__)
+    cli.add_command(_module.command)
+
+
+def main(argv=None):
+    try:
+        rv = cli.main(args=argv, prog_name="sphtest", standalone_mode=False)
+    except UserError as err:
+        click.echo(f"sphtest: error: {err}", err=True)
+        sys.exit(err.exit_code)
+    except click.exceptions.Abort:
+        click.echo("sphtest: aborted", err=True)
+        sys.exit(130)
+    except click.ClickException as err:
+        err.show()
+        sys.exit(err.exit_code)
+    # In non-standalone mode click returns ctx.exit(code)'s code (or the command's value).
+    sys.exit(rv if isinstance(rv, int) else 0)
+
+
+if __name__ == "__main__":
+    main()
