@@ -1,0 +1,130 @@
+// pybind11 module sphtest._engine: translation only, no physics. Particle
+// arrays are exposed as numpy views of the engine's own buffers (internal,
+// cell-sorted order; `iorder` maps back to the input order).
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "kernels.hpp"
+#include "simulation.hpp"
+
+namespace py = pybind11;
+using namespace sph;
+
+namespace {
+
+template <typename T>
+py::array view(T* data, std::vector<py::ssize_t> shape, py::handle owner) {
+  std::vector<py::ssize_t> strides(shape.size());
+  py::ssize_t s = sizeof(T);
+  for (int k = (int)shape.size() - 1; k >= 0; --k) { strides[k] = s; s *= shape[k]; }
+  return py::array(py::dtype::of<T>(), shape, strides, data, owner);
+}
+
+py::dict stats_dict(const StepStats& st) {
+  py::dict d;
+  d["time"] = st.time;
+  d["dt_min"] = st.dt_min;
+  d["dt_max"] = st.dt_max;
+  d["substeps"] = st.substeps;
+  d["rung_histogram"] = st.rung_histogram;
+  d["density_interactions"] = st.density_interactions;
+  d["force_interactions"] = st.force_interactions;
+  d["particle_updates"] = st.particle_updates;
+  return d;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_engine, m) {
+  m.doc() = "sphtest's compiled SPH engine";
+  static py::exception<SimulationFault> fault_exc(m, "SimulationFault", PyExc_RuntimeError);
+#ifdef _OPENMP
+  m.attr("openmp") = true;
+#else
+  m.attr("openmp") = false;
+#endif
+
+  m.def("kernel_w", [](int type, int dim, py::array_t<double> r, double H) {
+    Kernel K(type, dim);
+    auto in = r.unchecked();
+    py::array_t<double> out(r.request().shape);
+    auto o = out.mutable_unchecked();
+    double* op = static_cast<double*>(out.request().ptr);
+    const double* ip = static_cast<const double*>(r.request().ptr);
+    for (py::ssize_t i = 0; i < r.size(); ++i) op[i] = K.W(ip[i], H);
+    (void)in; (void)o;
+    return out;
+  }, py::arg("type"), py::arg("dim"), py::arg("r"), py::arg("H"), "W(r, H) with support radius H = fBall");
+  m.def("kernel_dwdr", [](int type, int dim, py::array_t<double> r, double H) {
+    Kernel K(type, dim);
+    py::array_t<double> out(r.request().shape);
+    double* op = static_cast<double*>(out.request().ptr);
+    const double* ip = static_cast<const double*>(r.request().ptr);
+    for (py::ssize_t i = 0; i < r.size(); ++i) op[i] = K.dWdr(ip[i], H);
+    return out;
+  }, py::arg("type"), py::arg("dim"), py::arg("r"), py::arg("H"));
+  m.def("kernel_norm", &kernel_norm, py::arg("type"), py::arg("dim"));
+
+  py::class_<Config>(m, "Config")
+      .def(py::init<>())
+      .def_readwrite("dim", &Config::dim)
+      .def_property("box", [](const Config& c) { return std::vector<double>(c.box, c.box + 3); },
+                    [](Config& c, std::vector<double> b) {
+                      if (b.size() != 3) throw std::invalid_argument("box needs 3 lengths");
+                      for (int k = 0; k < 3; ++k) c.box[k] = b[k];
+                    })
+      .def_readwrite("kernel", &Config::kernel)
+      .def_readwrite("n_smooth", &Config::n_smooth)
+      .def_readwrite("alpha", &Config::alpha)
+      .def_readwrite("beta", &Config::beta)
+      .def_readwrite("gamma", &Config::gamma)
+      .def_readwrite("eta_courant", &Config::eta_courant)
+      .def_readwrite("eta_accel", &Config::eta_accel)
+      .def_readwrite("courant_step", &Config::courant_step)
+      .def_readwrite("accel_step", &Config::accel_step)
+      .def_readwrite("rung_limiter", &Config::rung_limiter)
+      .def_readwrite("max_rung", &Config::max_rung)
+      .def_readwrite("velocity_damper", &Config::velocity_damper)
+      .def_readwrite("isentropic", &Config::isentropic)
+      .def_readwrite("balsara", &Config::balsara)
+      .def_readwrite("conductivity", &Config::conductivity)
+      .def_readwrite("ball_size_limit", &Config::ball_size_limit)
+      .def_readwrite("density_tol", &Config::density_tol)
+      .def_readwrite("threads", &Config::threads);
+
+  py::class_<Simulation>(m, "Simulation")
+      .def(py::init([](const Vec3Array& pos, const Vec3Array& vel, const ScalarArray& mass, const ScalarArray& u,
+                       const Config& cfg, double time) { return new Simulation(pos, vel, mass, u, cfg, time); }),
+           py::arg("pos"), py::arg("vel"), py::arg("mass"), py::arg("u"), py::arg("config"), py::arg("time") = 0.0)
+      .def("compute_density", &Simulation::compute_density, py::call_guard<py::gil_scoped_release>())
+      .def("step", [](Simulation& s, double dDelta) {
+             StepStats st;
+             {
+               py::gil_scoped_release release;
+               st = s.step(dDelta);
+             }
+             return stats_dict(st);
+           }, py::arg("dDelta"))
+      .def("set_u", &Simulation::set_u, py::arg("u"))
+      .def("set_vel", &Simulation::set_vel, py::arg("vel"))
+      .def_property_readonly("time", &Simulation::time)
+      .def_property_readonly("steps_done", &Simulation::steps_done)
+      .def_property_readonly("n", [](Simulation& s) { return s.particles().size(); })
+      .def_readonly("density_interactions", &Simulation::density_interactions)
+      .def_readonly("force_interactions", &Simulation::force_interactions)
+      .def_readonly("particle_updates", &Simulation::particle_updates)
+#define VEC3(name) .def_property_readonly(#name, [](py::object self) { \
+        Simulation& s = self.cast<Simulation&>(); auto& a = s.particles().name; \
+        return view<double>(a.data(), {(py::ssize_t)a.rows(), 3}, self); })
+#define SCALAR(name) .def_property_readonly(#name, [](py::object self) { \
+        Simulation& s = self.cast<Simulation&>(); auto& a = s.particles().name; \
+        return view(a.data(), {(py::ssize_t)a.size()}, self); })
+      VEC3(pos) VEC3(vel) VEC3(acc)
+      SCALAR(mass) SCALAR(u) SCALAR(rho) SCALAR(fball) SCALAR(omega) SCALAR(pressure) SCALAR(sound)
+      SCALAR(divv) SCALAR(curlv) SCALAR(dent) SCALAR(ent) SCALAR(dt_courant) SCALAR(dt_accel)
+      SCALAR(rung) SCALAR(iorder);
+#undef VEC3
+#undef SCALAR
+}

@@ -1,0 +1,47 @@
+// Periodic cell list over a rectangular box [-L/2, L/2)^d centred on the origin.
+// Cells are at least as wide as the largest search radius, so a search walks the
+// cells within ceil(radius / width) along each axis; an axis with few cells is
+// walked once over all its cells, so no pair is counted twice and no image missed.
+#pragma once
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "particles.hpp"
+
+namespace sph {
+
+struct CellList {
+  int dim = 3;
+  double box[3] = {1, 1, 1};
+  int ncell[3] = {1, 1, 1};
+  double width[3] = {1, 1, 1};
+  std::vector<int64_t> start;  // first slot of each cell in `index` (size ncells + 1)
+  std::vector<int64_t> index;  // particle indices grouped by cell
+  std::vector<int64_t> cell_of;
+
+  // Build for particles at pos with cells no narrower than min_width.
+  void build(const Vec3Array& pos, int dim, const double* box, double min_width);
+  int64_t ncells() const { return (int64_t)ncell[0] * ncell[1] * ncell[2]; }
+  int64_t cell_index(int cx, int cy, int cz) const { return ((int64_t)cz * ncell[1] + cy) * ncell[0] + cx; }
+  void coords_of(const double* x, int* c) const;
+  // The unique cells (flattened ids) within `radius` of cell c.
+  void cells_near(const int* c, double radius, std::vector<int64_t>& out) const;
+  // The ordering of particles by cell (for memory locality).
+  std::vector<int64_t> order() const { return index; }
+};
+
+// Minimum-image separation along each periodic axis. Exactly antisymmetric in i, j.
+inline void separation(const double* xi, const double* xj, const double* box, int dim, double* d) {
+  for (int k = 0; k < 3; ++k) {
+    if (k < dim) {
+      double dx = xi[k] - xj[k];
+      dx -= box[k] * std::nearbyint(dx / box[k]);
+      d[k] = dx;
+    } else {
+      d[k] = 0.0;
+    }
+  }
+}
+
+}  // namespace sph

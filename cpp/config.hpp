@@ -1,0 +1,30 @@
+// Run-time settings of the engine, named after the pkdgrav3 parameters they mirror.
+#pragma once
+#include <limits>
+
+namespace sph {
+
+struct Config {
+  int dim = 3;                 // iSphDimension
+  double box[3] = {1, 1, 1};   // dxPeriod, dyPeriod, dzPeriod (periodic, centred on 0)
+  int kernel = 0;              // iKernelType
+  double n_smooth = 64;        // nSmooth
+  double alpha = 1.0;          // dConstAlpha
+  double beta = 2.0;           // dConstBeta
+  double gamma = 5.0 / 3.0;    // dConstGamma
+  double eta_courant = 0.4;    // dEtaCourant
+  double eta_accel = 0.2;      // dEta
+  bool courant_step = true;    // bSphCourantStep
+  bool accel_step = true;      // bSphAccelStep
+  bool rung_limiter = true;    // bSphRungLimiter
+  int max_rung = 63;           // iMaxRung (rungs are clipped to iMaxRung - 1)
+  double velocity_damper = 0;  // dVelocityDamper: e-foldings of v per base step
+  bool isentropic = true;      // bGasIsentropic: evolve A = P / rho^gamma
+  bool balsara = false;        // bSphBalsara
+  double conductivity = 0;     // dSphConductivity (alpha_u of Price 2008)
+  double ball_size_limit = std::numeric_limits<double>::infinity();  // dBallSizeLimit
+  double density_tol = 1e-4;   // dSphDensityTol: |f| / nSmooth of the kernel-number condition
+  int threads = 0;             // 0: OpenMP default
+};
+
+}  // namespace sph

@@ -1,0 +1,35 @@
+// Density and smoothing length as pkdgrav3's NewSPH computes them: Newton
+// iteration on the kernel-number condition V_d(H) sum_j W(r_ij, H) = nSmooth
+// (self included), steps held within [0.5, 1.5] of the old H, a bisection
+// fallback, the upper bound dBallSizeLimit, and the grad-h factor Omega.
+#pragma once
+#include <cstdint>
+#include <string>
+
+#include "cells.hpp"
+#include "config.hpp"
+#include "eos.hpp"
+#include "kernels.hpp"
+#include "particles.hpp"
+
+namespace sph {
+
+struct DensityResult {
+  int64_t interactions = 0;  // pairs inside the final support, summed over particles
+  int max_iterations = 0;
+  int64_t failed = -1;       // a particle whose solve did not converge, or -1
+  std::string failure;
+};
+
+// Solves H (fball), rho, Omega, div v, |curl v| for every particle with
+// needs_density set, then P and c from the predicted thermal variable.
+DensityResult compute_density(Particles& p, const CellList& cells, const Kernel& K, const Config& cfg,
+                              const IdealGas& eos);
+
+// u, P, c and the Balsara factor of particle i from its predicted thermal variable.
+void update_thermo(Particles& p, const IdealGas& eos, int64_t i);
+
+// A first guess of H from the mean number density, for particles with fball <= 0.
+void guess_fball(Particles& p, const Config& cfg);
+
+}  // namespace sph

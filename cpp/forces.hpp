@@ -1,0 +1,24 @@
+// Accelerations, d(ent)/dt and the per-particle time-step estimates for the
+// active particles, gathering every neighbour with r < max(H_i, H_j).
+#pragma once
+#include <cstdint>
+
+#include "cells.hpp"
+#include "config.hpp"
+#include "eos.hpp"
+#include "kernels.hpp"
+#include "particles.hpp"
+
+namespace sph {
+
+struct ForceResult {
+  int64_t interactions = 0;  // neighbour pairs evaluated
+  int64_t updates = 0;       // active particles whose force was computed
+};
+
+// Fills acc, dent, dt_courant, dt_accel of active particles; max_nb_rung gets
+// the largest rung among each active particle's neighbours (for the limiter).
+ForceResult compute_forces(Particles& p, const CellList& cells, const Kernel& K, const Config& cfg,
+                           const IdealGas& eos, double max_fball, std::vector<int>& max_nb_rung);
+
+}  // namespace sph

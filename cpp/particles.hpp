@@ -1,0 +1,34 @@
+// Particle data in structure-of-arrays form. Row-major N x 3 blocks map onto
+// numpy (N, 3) arrays without copies.
+#pragma once
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+namespace sph {
+
+using Vec3Array = Eigen::Array<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+using ScalarArray = Eigen::ArrayXd;
+using IntArray = Eigen::Array<int32_t, Eigen::Dynamic, 1>;
+using IndexArray = Eigen::Array<int64_t, Eigen::Dynamic, 1>;
+
+struct Particles {
+  Vec3Array pos, vel, acc;
+  Vec3Array vpred;          // velocity predicted to the current time (for inactive particles)
+  ScalarArray mass;
+  ScalarArray ent, entpred;  // thermal variable: A (isentropic) or u, and its prediction
+  ScalarArray dent;          // d(ent)/dt
+  ScalarArray u;             // specific internal energy at the current time
+  ScalarArray rho, fball, omega, pressure, sound, divv, curlv, balsara;
+  ScalarArray dt_courant, dt_accel;
+  IntArray rung;
+  IndexArray iorder;         // index of each particle in the input
+  std::vector<uint8_t> active, needs_density, too_large;
+
+  int64_t size() const { return mass.size(); }
+  void resize(int64_t n);
+  // Reorder every array by perm (new[i] = old[perm[i]]).
+  void permute(const std::vector<int64_t>& perm);
+};
+
+}  // namespace sph

@@ -1,0 +1,313 @@
+#include "simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "density.hpp"
+#include "forces.hpp"
+#include "neighbours.hpp"
+#include "timestep.hpp"
+
+namespace sph {
+
+namespace {
+
+bool finite3(const Vec3Array& a, int64_t i) {
+  return std::isfinite(a(i, 0)) && std::isfinite(a(i, 1)) && std::isfinite(a(i, 2));
+}
+
+std::string fmt(double x) {
+  std::ostringstream os;
+  os.precision(6);
+  os << x;
+  return os.str();
+}
+
+const char* AXIS[3] = {"x", "y", "z"};
+
+}  // namespace
+
+Simulation::Simulation(const Vec3Array& pos, const Vec3Array& vel, const ScalarArray& mass, const ScalarArray& u,
+                       const Config& cfg, double time)
+    : cfg_(cfg), kernel_(cfg.kernel, cfg.dim), time_(time) {
+  if (cfg.n_smooth <= 0) throw std::invalid_argument("nSmooth must be positive");
+  if (!(cfg.gamma > 1.0)) throw std::invalid_argument("dConstGamma must be > 1");
+  for (int k = 0; k < cfg.dim; ++k)
+    if (!(cfg.box[k] > 0)) throw std::invalid_argument("box lengths must be positive");
+  const int64_t n = mass.size();
+  if (n == 0) throw std::invalid_argument("no particles");
+  if (pos.rows() != n || vel.rows() != n || u.size() != n)
+    throw std::invalid_argument("pos, vel, mass and u must have the same length");
+#ifdef _OPENMP
+  if (cfg.threads > 0) omp_set_num_threads(cfg.threads);
+#endif
+  eos_.gamma = cfg.gamma;
+  eos_.isentropic = cfg.isentropic;
+  p_.resize(n);
+  p_.pos = pos;
+  p_.vel = vel;
+  for (int k = cfg.dim; k < 3; ++k) { p_.pos.col(k).setZero(); p_.vel.col(k).setZero(); }
+  p_.vpred = p_.vel;
+  p_.mass = mass;
+  p_.u = u;
+  p_.ent = u;  // a temperature-derived u; converted to A once the density is known
+  p_.entpred = u;
+  for (int64_t i = 0; i < n; ++i) {
+    if (!finite3(p_.pos, i) || !finite3(p_.vel, i) || !std::isfinite(mass[i]) || !std::isfinite(u[i]))
+      throw std::invalid_argument("particle " + std::to_string(i) + " has a NaN or Inf in its input");
+    if (!(mass[i] > 0)) throw std::invalid_argument("particle " + std::to_string(i) + " has mass <= 0");
+    if (!(u[i] > 0)) throw std::invalid_argument("particle " + std::to_string(i) + " has internal energy <= 0");
+    for (int k = 0; k < cfg.dim; ++k) {  // wrap into [-L/2, L/2) as pkdgrav3 does on output
+      double& x = p_.pos(i, k);
+      x -= cfg.box[k] * std::floor(x / cfg.box[k] + 0.5);
+    }
+  }
+  guess_fball(p_, cfg_);
+  sort_by_cell();
+}
+
+double Simulation::max_fball() const { return p_.fball.maxCoeff(); }
+
+void Simulation::rebuild_cells() { cells_.build(p_.pos, cfg_.dim, cfg_.box, max_fball()); }
+
+void Simulation::sort_by_cell() {
+  rebuild_cells();
+  p_.permute(cells_.index);
+  rebuild_cells();
+}
+
+[[noreturn]] void Simulation::fault(int64_t i, const std::string& what) {
+  std::ostringstream os;
+  os << "step " << steps_ + 1 << " (t = " << fmt(time_) << ", " << phase_ << "): particle "
+     << p_.iorder[i] << ": " << what;
+  restore_and_throw(os.str());
+  throw SimulationFault(os.str());  // not reached
+}
+
+void Simulation::restore_and_throw(const std::string& msg) {
+  if (saved_.size() == p_.size()) {
+    p_.pos = saved_.pos; p_.vel = saved_.vel; p_.acc = saved_.acc; p_.vpred = saved_.vpred;
+    p_.mass = saved_.mass; p_.ent = saved_.ent; p_.entpred = saved_.entpred; p_.dent = saved_.dent;
+    p_.u = saved_.u; p_.rho = saved_.rho; p_.fball = saved_.fball; p_.omega = saved_.omega;
+    p_.pressure = saved_.pressure; p_.sound = saved_.sound; p_.divv = saved_.divv;
+    p_.curlv = saved_.curlv; p_.balsara = saved_.balsara; p_.dt_courant = saved_.dt_courant;
+    p_.dt_accel = saved_.dt_accel; p_.rung = saved_.rung; p_.iorder = saved_.iorder;
+    p_.active = saved_.active; p_.needs_density = saved_.needs_density; p_.too_large = saved_.too_large;
+    time_ = saved_time_;
+    rebuild_cells();
+  }
+  throw SimulationFault(msg);
+}
+
+void Simulation::density_pass(const char* when) {
+  phase_ = when;
+  rebuild_cells();
+  DensityResult res = sph::compute_density(p_, cells_, kernel_, cfg_, eos_);
+  density_interactions += res.interactions;
+  if (res.failed >= 0) fault(res.failed, res.failure);
+  for (int64_t i = 0; i < p_.size(); ++i) {
+    if (!p_.needs_density[i]) continue;
+    if (!(p_.rho[i] > 0) || !std::isfinite(p_.rho[i])) fault(i, "density " + fmt(p_.rho[i]) + " is not positive and finite");
+    if (!std::isfinite(p_.omega[i]) || !(p_.omega[i] > 0)) fault(i, "grad-h factor Omega " + fmt(p_.omega[i]) + " is not positive and finite");
+  }
+}
+
+void Simulation::compute_density() {
+  std::fill(p_.needs_density.begin(), p_.needs_density.end(), 1);
+  const bool first = !ent_ready_;
+  density_pass(first ? "initial density" : "density");
+  if (first) {  // the input u becomes A (or stays u) at the density just found
+    for (int64_t i = 0; i < p_.size(); ++i) {
+      p_.ent[i] = eos_.ent_from_u(p_.u[i], p_.rho[i]);
+      p_.entpred[i] = p_.ent[i];
+      update_thermo(p_, eos_, i);
+    }
+    ent_ready_ = true;
+  }
+  density_ready_ = true;
+}
+
+void Simulation::set_u(const ScalarArray& u) {
+  if (u.size() != p_.size()) throw std::invalid_argument("set_u: wrong length");
+  if (!density_ready_) compute_density();
+  for (int64_t i = 0; i < p_.size(); ++i) {
+    if (!(u[i] > 0) || !std::isfinite(u[i])) throw std::invalid_argument("set_u: u must be positive and finite");
+    p_.ent[i] = eos_.ent_from_u(u[i], p_.rho[i]);
+    p_.entpred[i] = p_.ent[i];
+    update_thermo(p_, eos_, i);
+  }
+  forces_ready_ = false;
+}
+
+void Simulation::set_vel(const Vec3Array& vel) {
+  if (vel.rows() != p_.size()) throw std::invalid_argument("set_vel: wrong length");
+  p_.vel = vel;
+  for (int k = cfg_.dim; k < 3; ++k) p_.vel.col(k).setZero();
+  p_.vpred = p_.vel;
+  forces_ready_ = false;
+}
+
+void Simulation::force_pass(const char* when) {
+  phase_ = when;
+  ForceResult res = sph::compute_forces(p_, cells_, kernel_, cfg_, eos_, max_fball(), nb_rung_);
+  force_interactions += res.interactions;
+  particle_updates += res.updates;
+  for (int64_t i = 0; i < p_.size(); ++i) {
+    if (!p_.active[i]) continue;
+    if (!finite3(p_.acc, i)) fault(i, "acceleration is not finite");
+    if (!std::isfinite(p_.dent[i])) fault(i, "energy derivative is not finite");
+  }
+}
+
+void Simulation::wrap_and_check_drift(double dt) {
+  const int64_t n = p_.size();
+  int64_t bad = -1;
+  int bad_axis = 0;
+#pragma omp parallel for schedule(static)
+  for (int64_t i = 0; i < n; ++i) {
+    for (int k = 0; k < cfg_.dim; ++k) {
+      const double dx = p_.vel(i, k) * dt;
+      if (!(std::fabs(dx) <= 0.5 * cfg_.box[k])) {
+#pragma omp critical
+        if (bad < 0 || i < bad) { bad = i; bad_axis = k; }
+      }
+      double x = p_.pos(i, k) + dx;
+      x -= cfg_.box[k] * std::floor(x / cfg_.box[k] + 0.5);
+      p_.pos(i, k) = x;
+      p_.vpred(i, k) += p_.acc(i, k) * dt;
+    }
+    p_.entpred[i] += p_.dent[i] * dt;
+  }
+  if (bad >= 0) {
+    const double dx = p_.vel(bad, bad_axis) * dt;
+    fault(bad, std::string("moved ") + fmt(dx) + " along " + AXIS[bad_axis] + " in one substep of " + fmt(dt) +
+                   ", more than half the box (" + fmt(0.5 * cfg_.box[bad_axis]) + "); the time step is too long");
+  }
+}
+
+StepStats Simulation::step(double dDelta) {
+  if (!(dDelta > 0)) throw std::invalid_argument("dDelta must be positive");
+  const int64_t n = p_.size();
+  if (!density_ready_) compute_density();
+  saved_ = p_;
+  saved_time_ = time_;
+  StepStats st;
+  const int64_t d0 = density_interactions, f0 = force_interactions, u0 = particle_updates;
+  if (!forces_ready_) {
+    std::fill(p_.active.begin(), p_.active.end(), 1);
+    force_pass("initial forces");
+    forces_ready_ = true;
+  }
+  // Rungs from the criteria at the synchronised start, then the neighbour limiter.
+  for (int64_t i = 0; i < n; ++i) p_.rung[i] = rung_from_dt(criterion_dt(p_, i, cfg_), dDelta, cfg_);
+  if (cfg_.rung_limiter) limit_rungs(p_, cells_, cfg_);
+  saved_.rung = p_.rung;
+
+  const int TB = TICK_BITS;
+  const int64_t Tend = int64_t(1) << TB;
+  auto len = [&](int r) { return int64_t(1) << (TB - r); };
+  const double damp_rate = cfg_.velocity_damper > 0 ? 2.0 * cfg_.velocity_damper / dDelta : 0.0;
+  st.dt_min = dDelta;
+  st.dt_max = 0;
+  int64_t T = 0;
+  while (T < Tend) {
+    int rmax = 0;
+    // Opening kicks of the particles whose step starts now (damping first, as pkdgrav3).
+#pragma omp parallel for schedule(static) reduction(max : rmax)
+    for (int64_t i = 0; i < n; ++i) {
+      const int r = p_.rung[i];
+      rmax = std::max(rmax, r);
+      if (T % len(r) != 0) continue;
+      const double half = 0.5 * std::ldexp(dDelta, -r);
+      if (damp_rate > 0) p_.vel.row(i) *= std::exp(-damp_rate * half);
+      p_.vpred.row(i) = p_.vel.row(i);
+      p_.entpred[i] = p_.ent[i];
+      p_.vel.row(i) += p_.acc.row(i) * half;
+      p_.ent[i] += p_.dent[i] * half;
+    }
+    for (int r = 0; r <= rmax; ++r) {
+      const double dt = std::ldexp(dDelta, -r);
+      st.dt_min = std::min(st.dt_min, dt);
+      st.dt_max = std::max(st.dt_max, dt);
+    }
+    const int64_t Tn = T + len(rmax);
+    const double delta = std::ldexp(dDelta, -rmax);
+    phase_ = "drift";
+    wrap_and_check_drift(delta);
+    time_ = saved_time_ + dDelta * std::ldexp((double)Tn, -TB);
+    // Who ends a step now, and whose density they need.
+    int64_t nactive = 0;
+    for (int64_t i = 0; i < n; ++i) {
+      p_.active[i] = (Tn % len(p_.rung[i]) == 0);
+      nactive += p_.active[i];
+    }
+    if (nactive == n) {
+      std::fill(p_.needs_density.begin(), p_.needs_density.end(), 1);
+    } else {
+      std::fill(p_.needs_density.begin(), p_.needs_density.end(), 0);
+      rebuild_cells();
+      const double hmax = max_fball();
+#pragma omp parallel
+      {
+        std::vector<int64_t> scratch;
+#pragma omp for schedule(dynamic, 64)
+        for (int64_t i = 0; i < n; ++i) {
+          if (!p_.active[i]) continue;
+          const double Hi = p_.fball[i];
+          for_each_neighbour(cells_, p_.pos, i, std::max(Hi, hmax), scratch, [&](int64_t j, const double*, double r2) {
+            const double Hj = p_.fball[j];
+            if (r2 < Hi * Hi || r2 < Hj * Hj) {
+#pragma omp atomic write
+              p_.needs_density[j] = 1;
+            }
+          });
+        }
+      }
+    }
+    density_pass("density");
+    force_pass("forces");
+    // Closing kicks and new rungs of the active particles.
+    const bool base_end = (Tn == Tend);
+    for (int64_t i = 0; i < n; ++i) {
+      if (!p_.active[i]) continue;
+      const int r = p_.rung[i];
+      const double half = 0.5 * std::ldexp(dDelta, -r);
+      p_.vel.row(i) += p_.acc.row(i) * half;
+      p_.ent[i] += p_.dent[i] * half;
+      p_.vpred.row(i) = p_.vel.row(i);
+      p_.entpred[i] = p_.ent[i];
+      if (!(p_.ent[i] > 0) || !std::isfinite(p_.ent[i]))
+        fault(i, std::string(cfg_.isentropic ? "entropy function A" : "internal energy u") + " = " +
+                     fmt(p_.ent[i]) + " is not positive");
+      update_thermo(p_, eos_, i);
+      if (!base_end) {
+        int rn = rung_from_dt(criterion_dt(p_, i, cfg_), dDelta, cfg_);
+        if (cfg_.rung_limiter) rn = std::max(rn, nb_rung_[i] - 2);
+        rn = std::min(rn, rung_limit(cfg_));
+        while (rn < r && Tn % len(rn) != 0) ++rn;  // a longer step must start on its own grid
+        p_.rung[i] = rn;
+      }
+    }
+    T = Tn;
+    ++st.substeps;
+  }
+  ++steps_;
+  last_delta_ = dDelta;
+  st.time = time_;
+  int rmax = 0;
+  for (int64_t i = 0; i < n; ++i) rmax = std::max(rmax, (int)saved_.rung[i]);
+  st.rung_histogram.assign(rmax + 1, 0);
+  for (int64_t i = 0; i < n; ++i) st.rung_histogram[saved_.rung[i]]++;
+  st.density_interactions = density_interactions - d0;
+  st.force_interactions = force_interactions - f0;
+  st.particle_updates = particle_updates - u0;
+  sort_by_cell();
+  return st;
+}
+
+}  // namespace sph

@@ -1,0 +1,75 @@
+// The particle set and the kick-drift-kick step loop over a base step dDelta
+// split into rungs. Guards stop a run on NaN/Inf, non-positive density or
+// energy, or a particle moving more than half a box in one substep, after
+// restoring the state at the start of the base step.
+#pragma once
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "cells.hpp"
+#include "config.hpp"
+#include "eos.hpp"
+#include "kernels.hpp"
+#include "particles.hpp"
+
+namespace sph {
+
+struct SimulationFault : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct StepStats {
+  double time = 0, dt_min = 0, dt_max = 0;
+  int substeps = 0;
+  std::vector<int64_t> rung_histogram;
+  int64_t density_interactions = 0, force_interactions = 0, particle_updates = 0;
+};
+
+class Simulation {
+ public:
+  Simulation(const Vec3Array& pos, const Vec3Array& vel, const ScalarArray& mass, const ScalarArray& u,
+             const Config& cfg, double time);
+
+  // Density, smoothing length, P and c of every particle at the current state.
+  void compute_density();
+  // Advance by one base step dDelta.
+  StepStats step(double dDelta);
+  // Replace u (internal order) at fixed density, e.g. to re-place particles on an isentrope.
+  void set_u(const ScalarArray& u);
+  void set_vel(const Vec3Array& vel);
+
+  Particles& particles() { return p_; }
+  const Config& config() const { return cfg_; }
+  double time() const { return time_; }
+  int64_t steps_done() const { return steps_; }
+  int64_t density_interactions = 0, force_interactions = 0, particle_updates = 0;
+
+ private:
+  void rebuild_cells();
+  void density_pass(const char* when);
+  void force_pass(const char* when);
+  void wrap_and_check_drift(double dt);
+  void check_finite(const char* when);
+  void restore_and_throw(const std::string& msg);
+  void sort_by_cell();
+  double max_fball() const;
+  [[noreturn]] void fault(int64_t i, const std::string& what);
+
+  Config cfg_;
+  Kernel kernel_;
+  IdealGas eos_;
+  Particles p_;
+  Particles saved_;
+  CellList cells_;
+  std::vector<int> nb_rung_;
+  double time_ = 0, saved_time_ = 0;
+  int64_t steps_ = 0;
+  bool forces_ready_ = false, density_ready_ = false;
+  bool ent_ready_ = false;
+  double last_delta_ = 0;
+  const char* phase_ = "";
+};
+
+}  // namespace sph

@@ -1,0 +1,61 @@
+// The pair interaction of the grad-h SPH equations (pkdgrav3 gravity/pp.h
+// EvalSPHForces), in one place, SWIFT-style: every loop that needs the
+// physics of an i-j interaction calls this.
+#pragma once
+#include <cmath>
+
+#include "kernels.hpp"
+
+namespace sph {
+
+struct ParticleView {  // what particle i or j brings to an interaction
+  const double* v;     // predicted velocity
+  double m, rho, H, omega, P, c, u, balsara;
+};
+
+struct PairSettings {
+  double alpha, beta, conductivity;
+  bool balsara, isentropic;
+};
+
+struct PairResult {
+  double acc_coef;   // a_i += acc_coef * d  (d = x_i - x_j)
+  double du;         // du_i/dt contribution (heating, plus P dV when not isentropic)
+  double signal;     // Courant denominator (1 + 0.6 alpha) c_i - 0.6 beta mu_ij
+  double vdotr;
+};
+
+inline PairResult interact(const Kernel& K, const ParticleView& a, const ParticleView& b, const double* d,
+                           double r, const PairSettings& s) {
+  // Kernel gradients of both supports; grad W = (dW/dr / r) d.
+  const double gi = r < a.H ? K.dWdr(r, a.H) / r : 0.0;
+  const double gj = r < b.H ? K.dWdr(r, b.H) / r : 0.0;
+  const double gbar = 0.5 * (gi + gj);
+  const double vdotr = (a.v[0] - b.v[0]) * d[0] + (a.v[1] - b.v[1]) * d[1] + (a.v[2] - b.v[2]) * d[2];
+  // Monaghan viscosity with pkdgrav3's h-bar = (fBall_i + fBall_j) / 4 and eps = 0.01.
+  const double hbar = 0.25 * (a.H + b.H);
+  const double mu = vdotr < 0 ? hbar * vdotr / (r * r + 0.01 * hbar * hbar) : 0.0;
+  const double cbar = 0.5 * (a.c + b.c);
+  const double rhobar = 0.5 * (a.rho + b.rho);
+  double visc = (-s.alpha * cbar * mu + s.beta * mu * mu) / rhobar;
+  if (s.balsara) visc *= 0.5 * (a.balsara + b.balsara);
+  const double Ai = a.P / (a.omega * a.rho * a.rho);
+  const double Aj = b.P / (b.omega * b.rho * b.rho);
+  PairResult res;
+  res.acc_coef = -b.m * (Ai * gi + Aj * gj + visc * gbar);
+  // Energy: the pressure term with grad W^i pairs exactly with the momentum
+  // equation, so (kinetic + thermal) is conserved by the pair sum.
+  double du = 0.5 * b.m * visc * vdotr * gbar;
+  if (!s.isentropic) du += b.m * Ai * vdotr * gi;
+  if (s.conductivity > 0) {
+    // Price (2008) conductivity with v_sig = sqrt(|P_i - P_j| / rho_bar).
+    const double vsig = std::sqrt(std::fabs(a.P - b.P) / rhobar);
+    du += b.m * s.conductivity * vsig * (a.u - b.u) / rhobar * (gbar * r);
+  }
+  res.du = du;
+  res.signal = (1.0 + 0.6 * s.alpha) * a.c - 0.6 * s.beta * mu;
+  res.vdotr = vdotr;
+  return res;
+}
+
+}  // namespace sph

@@ -1,0 +1,52 @@
+#include "timestep.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "neighbours.hpp"
+
+namespace sph {
+
+int rung_limit(const Config& cfg) { return std::max(0, std::min(cfg.max_rung - 1, TICK_BITS)); }
+
+int rung_from_dt(double dt, double dDelta, const Config& cfg) {
+  const int limit = rung_limit(cfg);
+  int n = 0;  // the smallest n with dDelta / 2^(n+1) <= dt
+  while (n < limit && std::ldexp(dDelta, -(n + 1)) > dt) ++n;
+  return n;
+}
+
+double criterion_dt(const Particles& p, int64_t i, const Config& cfg) {
+  double dt = std::numeric_limits<double>::infinity();
+  if (cfg.courant_step) dt = std::min(dt, p.dt_courant[i]);
+  if (cfg.accel_step) dt = std::min(dt, p.dt_accel[i]);
+  return dt;
+}
+
+int64_t limit_rungs(Particles& p, const CellList& cells, const Config& cfg) {
+  const int64_t n = p.size();
+  int64_t raised_total = 0;
+  std::vector<int32_t> next(n);
+  for (int pass = 0; pass < 64; ++pass) {
+    int64_t raised = 0;
+#pragma omp parallel reduction(+ : raised)
+    {
+      std::vector<int64_t> scratch;
+#pragma omp for schedule(dynamic, 64)
+      for (int64_t i = 0; i < n; ++i) {
+        int r = p.rung[i];
+        for_each_neighbour(cells, p.pos, i, p.fball[i], scratch,
+                           [&](int64_t j, const double*, double) { r = std::max(r, (int)p.rung[j] - 2); });
+        next[i] = r;
+        if (r > p.rung[i]) ++raised;
+      }
+    }
+    for (int64_t i = 0; i < n; ++i) p.rung[i] = next[i];
+    raised_total += raised;
+    if (raised == 0) break;
+  }
+  return raised_total;
+}
+
+}  // namespace sph

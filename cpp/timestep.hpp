@@ -1,0 +1,25 @@
+// Time-step criteria to rungs, as pkdgrav3 does it (pkdDtToRungInverse): rung 0
+// if dt >= dDelta/2, else the n with dDelta/2^(n+1) <= dt < dDelta/2^n, clipped
+// to iMaxRung - 1; and the Saitoh & Makino (2009) neighbour limiter.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "cells.hpp"
+#include "config.hpp"
+#include "particles.hpp"
+
+namespace sph {
+
+// Finest rung the integer tick clock can represent.
+constexpr int TICK_BITS = 40;
+
+int rung_limit(const Config& cfg);
+int rung_from_dt(double dt, double dDelta, const Config& cfg);
+// The criterion time step of particle i (infinity when every criterion is off).
+double criterion_dt(const Particles& p, int64_t i, const Config& cfg);
+// Raise rungs until every particle is within 2 of its neighbours' (all
+// particles synchronised). Returns how many rungs were raised.
+int64_t limit_rungs(Particles& p, const CellList& cells, const Config& cfg);
+
+}  // namespace sph
