@@ -111,7 +111,7 @@ def test_safe_interpreter_agrees_with_python_on_thesis_files(thesis_dir, name):
 def test_packaged_tables_are_the_shared_fixtures(pkdgrav_tables):
     from importlib import resources
     for file in params.DIALECTS.values():
-        packaged = resources.files("sphtest").joinpath("data", "pkdgrav3", file).read_bytes()
+        packaged = resources.files("sphtest").joinpath("data").joinpath("pkdgrav3").joinpath(file).read_bytes()
         assert packaged == (pkdgrav_tables / file).read_bytes()
 
 

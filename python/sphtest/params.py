@@ -140,7 +140,8 @@ def dialect_table(dialect: str) -> Dialect:
     """The parameter table of a dialect (parsed once, from the package's copy of pkdgrav3's TOML)."""
     if dialect not in DIALECTS:
         raise UserError(f"dialect {dialect!r} is unknown; expected one of {', '.join(DIALECTS)}")
-    text = resources.files("sphtest").joinpath("data", "pkdgrav3", DIALECTS[dialect]).read_text("utf-8")
+    text = (resources.files("sphtest").joinpath("data").joinpath("pkdgrav3")
+            .joinpath(DIALECTS[dialect]).read_text("utf-8"))
     entries: list = []
     sections = []
     for section, table in tomllib.loads(text).items():
@@ -581,7 +582,7 @@ def box_lengths(params: Parameters) -> tuple:
 
 
 def hydro_solver(params: Parameters) -> str:
-    """"SPH", "MESHLESS" (2023 bMeshlessHydro), "MFM", "MFV" or "NONE"."""
+    """The hydro solver pkdgrav3 would run: SPH, MESHLESS (2023 bMeshlessHydro), MFM, MFV or NONE."""
     if params.dialect == "2023":
         if params.get("bNewSPH"):
             return "SPH"
