@@ -16,6 +16,7 @@ from .errors import UserError
 # Verbs in the order ``sphtest --help`` lists them.
 _COMMANDS = [
     "check",
+    "analytic",
 ]
 
 
