@@ -39,7 +39,7 @@ py::dict stats_dict(const StepStats& st) {
 
 PYBIND11_MODULE(_engine, m) {
   m.doc() = "sphtest's compiled SPH engine";
-  static py::exception<SimulationFault> fault_exc(m, "SimulationFault", PyExc_RuntimeError);
+  py::register_exception<SimulationFault>(m, "SimulationFault", PyExc_RuntimeError);
 #ifdef _OPENMP
   m.attr("openmp") = true;
 #else

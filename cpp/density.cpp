@@ -103,8 +103,8 @@ DensityResult compute_density(Particles& p, const CellList& cells, const Kernel&
           if (failed < 0) {
             failed = i;
             std::ostringstream os;
-            os << "smoothing-length solve did not converge for particle " << p.iorder[i]
-               << " (fball " << H << ", " << cand.size() << " candidates)";
+            os << "smoothing-length solve did not converge (fball " << H << ", " << cand.size() << " candidates"
+               << (H < 1e-6 * R ? "; more particles coincide than nSmooth allows" : "") << ")";
             failure = os.str();
           }
         }
@@ -115,7 +115,7 @@ DensityResult compute_density(Particles& p, const CellList& cells, const Kernel&
           if (failed < 0) {
             failed = i;
             std::ostringstream os;
-            os << "particle " << p.iorder[i] << " needs a kernel support (fball " << H
+            os << "needs a kernel support (fball " << H
                << ") of half the box or more; the box holds too few particles for nSmooth " << Ns;
             failure = os.str();
           }

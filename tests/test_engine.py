@@ -1,0 +1,235 @@
+"""The compiled engine: kernels, neighbour search, density, conservation, damping, guards."""
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from sphtest import _engine
+from sphtest.engine import Engine, EngineConfig
+from sphtest.errors import EngineFault, UserError
+
+SURFACE = {1: 2.0, 2: 2.0 * math.pi, 3: 4.0 * math.pi}
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+@pytest.mark.parametrize("kernel", [0, 1, 2, 3])
+def test_kernel_integrates_to_one(kernel, dim):
+    H = 0.7
+    r = np.linspace(0.0, H, 400001)
+    w = _engine.kernel_w(kernel, dim, r, H)
+    integral = np.trapezoid(w * SURFACE[dim] * r ** (dim - 1), r)
+    assert abs(integral - 1.0) < 1e-6
+
+
+@pytest.mark.parametrize("kernel,K", [(0, 8.0), (1, 21 / 2), (2, 495 / 32), (3, 1365 / 64)])
+def test_3d_normalisation_is_pkdgrav3s(kernel, K):
+    # pkdgrav3 SPHOptions.h: W = K / (pi fBall^3) w(r / fBall)
+    assert _engine.kernel_norm(kernel, 3) * math.pi == pytest.approx(K, rel=1e-13)
+
+
+def test_cubic_spline_1d_2d_normalisation_closed_form():
+    # With H = 2h these are the textbook 2/(3h) and 10/(7 pi h^2).
+    assert _engine.kernel_norm(0, 1) == pytest.approx(4.0 / 3.0, rel=1e-13)
+    assert _engine.kernel_norm(0, 2) == pytest.approx(40.0 / (7.0 * math.pi), rel=1e-13)
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+@pytest.mark.parametrize("kernel", [0, 1, 2, 3])
+def test_kernel_gradient_is_derivative(kernel, dim):
+    H = 1.3
+    r = np.linspace(0.01, 1.29, 500)
+    eps = 1e-6
+    fd = (_engine.kernel_w(kernel, dim, r + eps, H) - _engine.kernel_w(kernel, dim, r - eps, H)) / (2 * eps)
+    dw = _engine.kernel_dwdr(kernel, dim, r, H)
+    assert np.max(np.abs(fd - dw)) < 1e-6 * np.max(np.abs(dw))
+
+
+def brute_density(pos, mass, fball, box, dim, kernel):
+    """rho_i = sum_j m_j W(|r_ij|, H_i) over all j, minimum image, in numpy."""
+    d = pos[:, None, :dim] - pos[None, :, :dim]
+    L = np.asarray(box[:dim])
+    d -= L * np.rint(d / L)
+    r = np.sqrt((d ** 2).sum(-1))
+    rho = np.empty(len(pos))
+    for i in range(len(pos)):  # test-side reference, small N
+        rho[i] = np.sum(mass * _engine.kernel_w(kernel, dim, r[i], fball[i]))
+    return rho
+
+
+def ball_volume(dim, H):
+    return {1: 2 * H, 2: math.pi * H ** 2, 3: 4 / 3 * math.pi * H ** 3}[dim]
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    dim=st.sampled_from([1, 2, 3]),
+    thin=st.sampled_from([1.0, 0.5, 0.25, 0.125]),
+    kernel=st.sampled_from([0, 1, 3]),
+    on_boundary=st.booleans(),
+)
+def test_density_equals_brute_force_sum(seed, dim, thin, kernel, on_boundary):
+    """Any missed periodic image or pair counted twice changes rho; thin boxes hold 1-2 cells."""
+    rng = np.random.default_rng(seed)
+    box = (1.0, thin, thin)[:3]
+    n = {1: 60, 2: 300, 3: 900}[dim]
+    n_smooth = {1: 6.0, 2: 20.0, 3: 40.0}[dim]
+    pos = np.zeros((n, 3))
+    for k in range(dim):
+        pos[:, k] = (rng.random(n) - 0.5) * box[k]
+    if on_boundary:  # exactly on the lower faces, where cells wrap (1D: one particle only)
+        pos[: (n // 10 if dim > 1 else 1), 0] = -0.5 * box[0]
+        if dim > 1:
+            pos[n // 10: n // 5, 1] = -0.5 * box[1]
+    mass = rng.uniform(0.5, 1.5, n) / n
+    eng = Engine(pos, None, mass, 1.0, EngineConfig(dim=dim, box=box, kernel=kernel, n_smooth=n_smooth))
+    try:
+        eng.compute_density()
+    except EngineFault as err:
+        assert "half the box" in str(err)  # too few particles across a thin box: refused, not wrong
+        return
+    rho, fball = eng.get("rho"), eng.get("fball")
+    assert np.allclose(rho, brute_density(eng.get("pos"), mass, fball, box, dim, kernel), rtol=1e-12, atol=0)
+    # The kernel-number condition holds to the solver tolerance.
+    counts = np.array([
+        ball_volume(dim, fball[i]) * np.sum(_engine.kernel_w(kernel, dim, r, fball[i]))
+        for i, r in enumerate(_distances(eng.get("pos"), box, dim))
+    ])
+    assert np.max(np.abs(counts - n_smooth)) <= 1e-4 * n_smooth * 1.0001
+
+
+def _distances(pos, box, dim):
+    d = pos[:, None, :dim] - pos[None, :, :dim]
+    L = np.asarray(box[:dim])
+    d -= L * np.rint(d / L)
+    return np.sqrt((d ** 2).sum(-1))
+
+
+def lattice(n, dim, box=(1.0, 1.0, 1.0)):
+    axes = [(np.arange(n[k]) + 0.5) / n[k] * box[k] - 0.5 * box[k] for k in range(dim)]
+    grids = np.meshgrid(*axes, indexing="ij")
+    return np.stack([g.ravel() for g in grids], axis=1)
+
+
+@pytest.mark.parametrize("dim,n", [(1, (64,)), (2, (24, 24)), (3, (12, 12, 12))])
+def test_lattice_density_is_uniform_and_exact(dim, n):
+    pos = lattice(n, dim)
+    N = len(pos)
+    eng = Engine(pos, None, 1.0 / N, 1.0, EngineConfig(dim=dim, n_smooth={1: 5, 2: 20, 3: 40}[dim]))
+    eng.compute_density()
+    rho = eng.get("rho")
+    assert np.ptp(rho) < 1e-12
+    ref = brute_density(eng.get("pos"), np.full(N, 1.0 / N), eng.get("fball"), (1, 1, 1), dim, 0)
+    assert np.allclose(rho, ref, rtol=1e-12)
+    assert abs(rho.mean() - 1.0) < 0.01  # the SPH estimate of a unit-density lattice
+
+
+def test_density_matches_pkdgrav3_output(thesis_dir):
+    """The real pkdgrav3 relaxation output: same particles, cubic spline, nSmooth 32."""
+    from sphtest import tipsy
+
+    snap = tipsy.read(thesis_dir / "sod_ic_grid_isentrope_right_relaxed1600.tipsy")
+    g = snap.gas
+    eng = Engine(snap.gas_pos(), None, g["mass"], 1.0,
+                 EngineConfig(dim=3, box=(1.0, 0.125, 0.125), kernel=0, n_smooth=32, gamma=1.4))
+    eng.compute_density()
+    rho, fball = eng.get("rho"), eng.get("fball")
+    assert np.max(np.abs(rho / g["rho"] - 1)) < 2e-5   # float32 file values
+    assert np.max(np.abs(fball / 2 / g["hsmooth"] - 1)) < 2e-4
+    ns = 4 / 3 * np.pi * fball ** 3 * rho / g["mass"]
+    assert abs(ns.mean() - 32) < 1e-3 and ns.std() < 3e-3
+
+
+def shear_and_pressure_flow(n=10, seed=1):
+    """3D box with a pressure bump and random velocities: every force term works."""
+    rng = np.random.default_rng(seed)
+    pos = lattice((n, n, n), 3) + rng.uniform(-0.2, 0.2, (n ** 3, 3)) / n
+    vel = 0.1 * rng.standard_normal((n ** 3, 3))
+    u = 1.0 + 0.5 * np.exp(-np.sum(pos ** 2, axis=1) / 0.02)
+    return pos, vel, np.full(n ** 3, 1.0 / n ** 3), u
+
+
+def test_momentum_conserved_to_round_off():
+    pos, vel, mass, u = shear_and_pressure_flow()
+    eng = Engine(pos, vel, mass, u, EngineConfig(n_smooth=40, max_rung=1, alpha=1.0, beta=2.0))
+    p0 = eng.momentum()
+    scale = np.sum(mass * np.linalg.norm(vel, axis=1))
+    for _ in range(30):
+        rec = eng.step(0.002)
+        assert rec.rung_histogram == [len(mass)]  # one rung: every pair kicked together
+    assert np.max(np.abs(eng.momentum() - p0)) < 1e-13 * scale
+
+
+def test_momentum_with_rungs_stays_small():
+    pos, vel, mass, u = shear_and_pressure_flow()
+    eng = Engine(pos, vel, mass, u, EngineConfig(n_smooth=40, eta_courant=0.2))
+    p0 = eng.momentum()
+    scale = np.sum(mass * np.linalg.norm(vel, axis=1))
+    rungs = set()
+    for _ in range(10):
+        rec = eng.step(0.02)
+        rungs.add(len(rec.rung_histogram))
+    assert max(rungs) > 1  # the test really exercises several rungs
+    assert np.max(np.abs(eng.momentum() - p0)) < 1e-3 * scale
+
+
+@pytest.mark.parametrize("isentropic", [True, False])
+def test_energy_conserved_in_smooth_flow(isentropic):
+    """A sound wave in 3D: kinetic + thermal constant to 1e-4 over 100 steps."""
+    pos = lattice((32, 8, 8), 3, box=(1.0, 0.25, 0.25))
+    N = len(pos)
+    k = 2 * np.pi
+    vel = np.zeros((N, 3))
+    vel[:, 0] = 1e-3 * np.sin(k * pos[:, 0])
+    eng = Engine(pos, vel, 0.0625 / N, 1.0,
+                 EngineConfig(box=(1.0, 0.25, 0.25), n_smooth=32, isentropic=isentropic, alpha=1.0))
+    eng.compute_density()
+    e0 = eng.kinetic_energy() + eng.thermal_energy()
+    for _ in range(100):
+        rec = eng.step(0.005)
+    assert abs(rec.total - e0) / e0 < 1e-4
+    assert eng.kinetic_energy() > 0
+
+
+def test_damping_is_exactly_exp_minus_damper_per_base_step():
+    """A lattice moving as a whole feels no force: only the damper changes v."""
+    pos = lattice((8, 8, 8), 3)
+    N = len(pos)
+    vel = np.tile([0.01, -0.02, 0.005], (N, 1))
+    eng = Engine(pos, vel, 1.0 / N, 1.0, EngineConfig(n_smooth=32, velocity_damper=0.3))
+    for step in range(1, 4):
+        eng.step(0.01)
+        assert np.allclose(eng.get("vel"), vel * math.exp(-0.3 * step), rtol=1e-10, atol=1e-15)
+
+
+def test_same_result_on_one_and_two_threads():
+    pos, vel, mass, u = shear_and_pressure_flow(n=8)
+    results = []
+    for threads in (1, 2):
+        eng = Engine(pos, vel, mass, u, EngineConfig(n_smooth=32, threads=threads))
+        for _ in range(5):
+            eng.step(0.01)
+        results.append(eng.state())
+    for name in ("pos", "vel", "rho", "u", "fball"):
+        assert np.max(np.abs(results[0][name] - results[1][name])) <= 1e-14 * max(1.0, np.abs(results[0][name]).max())
+
+
+def test_runaway_particle_stops_the_run_and_keeps_last_good_state():
+    pos = lattice((8, 8, 8), 3)
+    N = len(pos)
+    vel = np.zeros((N, 3))
+    vel[17, 0] = 100.0  # crosses more than half the box in one step of 0.01
+    eng = Engine(pos, vel, 1.0 / N, 1.0, EngineConfig(n_smooth=32, courant_step=False, accel_step=False))
+    before = eng.state()
+    with pytest.raises(EngineFault, match=r"particle 17: moved .* more than half the box"):
+        eng.step(0.01)
+    after = eng.state()
+    assert np.array_equal(before["pos"], after["pos"]) and after["time"] == before["time"]
+
+
+def test_nan_in_input_is_refused():
+    pos = lattice((4, 4, 4), 3)
+    pos[5, 1] = np.nan
+    with pytest.raises(UserError, match="particle 5 has a NaN"):
+        Engine(pos, None, 1.0, 1.0, EngineConfig())
