@@ -128,6 +128,7 @@ def _integrate_exactly(sol, quantity, a, b):
 CONSERVATION_CASES = TORO + [
     (State(1.0, -4.0, 0.4), State(1.0, 4.0, 0.4), None, None, None, None),  # vacuum
     (State(2.0, 0.3, 0.7), State(0.0, 0.0, 0.0), None, None, None, None),  # vacuum on the right
+    (State(0.0, 0.0, 0.0), State(0.5, -1.0, 2.0), None, None, None, None),  # vacuum on the left
 ]
 
 

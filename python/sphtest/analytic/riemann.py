@@ -170,6 +170,10 @@ class RiemannSolution:
             rho[in_star_r], u[in_star_r], p[in_star_r] = self.rho_star_right, self.u_star, self.p_star
         rho[in_left], u[in_left], p[in_left] = L.rho, L.u, L.p
         rho[in_right], u[in_right], p[in_right] = R.rho, R.u, R.p
+        if L.is_vacuum():
+            u[in_left] = xi[in_left]
+        if R.is_vacuum():
+            u[in_right] = xi[in_right]
 
         if lw.kind == "rarefaction" and np.any(in_lfan):
             c = L.sound_speed(g)
