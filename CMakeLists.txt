@@ -10,10 +10,11 @@ endif()
 # Eigen: a system install if there is one, else the headers cmeel-eigen puts
 # under site-packages/cmeel.prefix (a build requirement in pyproject.toml).
 find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
+# pip's isolated build puts build requirements on sys.path, not in purelib: search it.
 execute_process(
-  COMMAND "${Python_EXECUTABLE}" -c "import sysconfig, os; print(os.path.join(sysconfig.get_paths()['purelib'], 'cmeel.prefix'))"
-  OUTPUT_VARIABLE CMEEL_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE)
-list(APPEND CMAKE_PREFIX_PATH "${CMEEL_PREFIX}")
+  COMMAND "${Python_EXECUTABLE}" -c "import os, sys; print(';'.join(os.path.join(p, 'cmeel.prefix') for p in sys.path if os.path.isdir(os.path.join(p, 'cmeel.prefix'))))"
+  OUTPUT_VARIABLE CMEEL_PREFIXES OUTPUT_STRIP_TRAILING_WHITESPACE)
+list(APPEND CMAKE_PREFIX_PATH ${CMEEL_PREFIXES})
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 execute_process(

@@ -109,6 +109,7 @@ PYBIND11_MODULE(_engine, m) {
            }, py::arg("dDelta"))
       .def("set_u", &Simulation::set_u, py::arg("u"))
       .def("set_vel", &Simulation::set_vel, py::arg("vel"))
+      .def("restore", &Simulation::restore, py::arg("time"), py::arg("steps"))
       .def_property_readonly("time", &Simulation::time)
       .def_property_readonly("steps_done", &Simulation::steps_done)
       .def_property_readonly("n", [](Simulation& s) { return s.particles().size(); })
@@ -124,7 +125,7 @@ PYBIND11_MODULE(_engine, m) {
       VEC3(pos) VEC3(vel) VEC3(acc)
       SCALAR(mass) SCALAR(u) SCALAR(rho) SCALAR(fball) SCALAR(omega) SCALAR(pressure) SCALAR(sound)
       SCALAR(divv) SCALAR(curlv) SCALAR(dent) SCALAR(ent) SCALAR(dt_courant) SCALAR(dt_accel)
-      SCALAR(rung) SCALAR(iorder);
+      SCALAR(balsara) SCALAR(rung) SCALAR(iorder);
 #undef VEC3
 #undef SCALAR
 }

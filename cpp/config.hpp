@@ -4,6 +4,9 @@
 
 namespace sph {
 
+// Below this many particles a loop runs on one thread: forking costs more than it saves.
+constexpr long PARALLEL_MIN = 2048;
+
 struct Config {
   int dim = 3;                 // iSphDimension
   double box[3] = {1, 1, 1};   // dxPeriod, dyPeriod, dzPeriod (periodic, centred on 0)

@@ -56,7 +56,7 @@ DensityResult compute_density(Particles& p, const CellList& cells, const Kernel&
   int64_t failed = -1;
   std::string failure;
 
-#pragma omp parallel reduction(+ : interactions) reduction(max : max_iter)
+#pragma omp parallel reduction(+ : interactions) reduction(max : max_iter) if (n > PARALLEL_MIN)
   {
     std::vector<int64_t> scratch;
     std::vector<Candidate> cand;

@@ -21,7 +21,7 @@ ForceResult compute_forces(Particles& p, const CellList& cells, const Kernel& K,
   const PairSettings s{cfg.alpha, cfg.beta, cfg.conductivity, cfg.balsara, cfg.isentropic};
   max_nb_rung.assign(n, 0);
   int64_t interactions = 0, updates = 0;
-#pragma omp parallel reduction(+ : interactions, updates)
+#pragma omp parallel reduction(+ : interactions, updates) if (n > PARALLEL_MIN)
   {
     std::vector<int64_t> scratch;
 #pragma omp for schedule(dynamic, 64)

@@ -152,6 +152,15 @@ void Simulation::set_vel(const Vec3Array& vel) {
   forces_ready_ = false;
 }
 
+void Simulation::restore(double time, int64_t steps) {
+  p_.vpred = p_.vel;
+  p_.entpred = p_.ent;
+  time_ = time;
+  steps_ = steps;
+  ent_ready_ = density_ready_ = forces_ready_ = true;
+  rebuild_cells();
+}
+
 void Simulation::force_pass(const char* when) {
   phase_ = when;
   ForceResult res = sph::compute_forces(p_, cells_, kernel_, cfg_, eos_, max_fball(), nb_rung_);
@@ -168,7 +177,7 @@ void Simulation::wrap_and_check_drift(double dt) {
   const int64_t n = p_.size();
   int64_t bad = -1;
   int bad_axis = 0;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
   for (int64_t i = 0; i < n; ++i) {
     for (int k = 0; k < cfg_.dim; ++k) {
       const double dx = p_.vel(i, k) * dt;
@@ -218,7 +227,7 @@ StepStats Simulation::step(double dDelta) {
   while (T < Tend) {
     int rmax = 0;
     // Opening kicks of the particles whose step starts now (damping first, as pkdgrav3).
-#pragma omp parallel for schedule(static) reduction(max : rmax)
+#pragma omp parallel for schedule(static) reduction(max : rmax) if (n > PARALLEL_MIN)
     for (int64_t i = 0; i < n; ++i) {
       const int r = p_.rung[i];
       rmax = std::max(rmax, r);
@@ -252,7 +261,7 @@ StepStats Simulation::step(double dDelta) {
       std::fill(p_.needs_density.begin(), p_.needs_density.end(), 0);
       rebuild_cells();
       const double hmax = max_fball();
-#pragma omp parallel
+#pragma omp parallel if (n > PARALLEL_MIN)
       {
         std::vector<int64_t> scratch;
 #pragma omp for schedule(dynamic, 64)

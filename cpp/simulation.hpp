@@ -39,6 +39,9 @@ class Simulation {
   // Replace u (internal order) at fixed density, e.g. to re-place particles on an isentrope.
   void set_u(const ScalarArray& u);
   void set_vel(const Vec3Array& vel);
+  // Continue from a checkpoint whose arrays were written into this object's
+  // buffers (all of them, internal order): only the bookkeeping is restored here.
+  void restore(double time, int64_t steps);
 
   Particles& particles() { return p_; }
   const Config& config() const { return cfg_; }

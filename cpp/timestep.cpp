@@ -30,7 +30,7 @@ int64_t limit_rungs(Particles& p, const CellList& cells, const Config& cfg) {
   std::vector<int32_t> next(n);
   for (int pass = 0; pass < 64; ++pass) {
     int64_t raised = 0;
-#pragma omp parallel reduction(+ : raised)
+#pragma omp parallel reduction(+ : raised) if (n > PARALLEL_MIN)
     {
       std::vector<int64_t> scratch;
 #pragma omp for schedule(dynamic, 64)

@@ -16,7 +16,9 @@ from .errors import UserError
 # Verbs in the order ``sphtest --help`` lists them.
 _COMMANDS = [
     "check",
+    "run",
     "analytic",
+    "relax",
 ]
 
 

@@ -1,0 +1,75 @@
+"""`sphtest run FILE.par`: run a pkdgrav3 parameter file on the built-in engine or another code."""
+from __future__ import annotations
+
+import os
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import click
+
+from .. import params as params_mod
+from ..errors import UserError
+
+
+@click.command("run", context_settings={"ignore_unknown_options": True, "allow_extra_args": True})
+@click.argument("parfile", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("overrides", nargs=-1, type=click.UNPROCESSED)
+@click.option("--set", "sets", multiple=True, metavar="NAME=VALUE", help="Override a parameter (repeatable).")
+@click.option("--dialect", type=click.Choice(["2023", "3.3"]), default=None,
+              help="Force the pkdgrav3 parameter dialect (default: recognised from the names).")
+@click.option("--threads", type=int, default=0, show_default="all cores, or OMP_NUM_THREADS",
+              help="OpenMP threads for the built-in engine.")
+@click.option("--restart", is_flag=True, help="Continue from the newest checkpoint ({achOutName}.chk.npz).")
+@click.option("--engine", "engine_cmd", default=None, metavar="'CMD {par}'",
+              help="Run another code instead, e.g. --engine '/path/pkdgrav3 {par}'; {par} is the parameter file.")
+@click.option("--quiet", "-q", is_flag=True, help="No progress lines (for CI).")
+def command(parfile, overrides, sets, dialect, threads, restart, engine_cmd, quiet):
+    """Run PARFILE (pkdgrav3 style) and write Tipsy snapshots and a log.
+
+    Snapshots are {achOutName}.{step:05d} every iOutInterval steps and at the end,
+    in the byte order bStandard asks for; the log is {achOutName}.log (pkdgrav3's
+    14 columns) plus {achOutName}.steps.jsonl (one JSON record per base step).
+    Overrides in pkdgrav3's style follow the file: -n 0, -o NAME, +GasIsentropic.
+    nSteps = 0 only computes density, smoothing length and temperature and
+    writes {achOutName}.00000. Ctrl-C or SIGTERM writes a checkpoint and exits
+    with 130 or 143; --restart continues it.
+    """
+    tokens = list(overrides)
+    for item in sets:
+        tokens += ["--set", item]
+    if engine_cmd:
+        sys.exit(run_external(engine_cmd, parfile, tokens, quiet))
+    from .. import runner
+
+    par = params_mod.load(parfile, dialect=dialect, overrides=tokens or None, require_infile=True)
+    for warning in par.warnings:
+        if not quiet:
+            click.echo(f"sphtest: warning: {warning}", err=True)
+    settings = runner.settings_from(par, threads=threads)
+    progress = None if quiet else (lambda line: click.echo(line, err=True))
+    result = runner.run(settings, restart=restart, progress=progress)
+    if not quiet:
+        click.echo(f"{result.steps_done} steps, {len(result.snapshots)} snapshots, "
+                   f"{result.wall_seconds:.1f} s", err=True)
+    sys.exit(result.exit_code)
+
+
+def run_external(template: str, parfile: Path, tokens: list, quiet: bool) -> int:
+    """Hand the same parameter file to another code; list the snapshots it wrote."""
+    if "{par}" not in template:
+        raise UserError(f"--engine {template!r}: no {{par}} placeholder; expected e.g. 'pkdgrav3 {{par}}'")
+    par = params_mod.load(parfile, overrides=tokens or None, strict=False)
+    outname = str(par["achOutName"])
+    before = set(Path(".").glob(f"{outname}.[0-9][0-9][0-9][0-9][0-9]"))
+    cmd = template.replace("{par}", shlex.quote(str(parfile))) + "".join(" " + shlex.quote(t) for t in tokens)
+    if not quiet:
+        click.echo(f"sphtest: running {cmd}", err=True)
+    proc = subprocess.run(cmd, shell=True, env=os.environ.copy())
+    after = sorted(set(Path(".").glob(f"{outname}.[0-9][0-9][0-9][0-9][0-9]")) - before)
+    if not quiet:
+        click.echo(f"sphtest: {len(after)} new snapshots: {' '.join(map(str, after))}", err=True)
+    if proc.returncode != 0:
+        raise UserError(f"--engine: {cmd!r} exited with {proc.returncode}", exit_code=proc.returncode)
+    return 0
