@@ -120,10 +120,11 @@ void Simulation::density_pass(const char* when) {
 void Simulation::compute_density() {
   std::fill(p_.needs_density.begin(), p_.needs_density.end(), 1);
   const bool first = !ent_ready_;
+  const ScalarArray u_in = p_.u;  // the density pass overwrites u from the (not yet converted) ent
   density_pass(first ? "initial density" : "density");
   if (first) {  // the input u becomes A (or stays u) at the density just found
     for (int64_t i = 0; i < p_.size(); ++i) {
-      p_.ent[i] = eos_.ent_from_u(p_.u[i], p_.rho[i]);
+      p_.ent[i] = eos_.ent_from_u(u_in[i], p_.rho[i]);
       p_.entpred[i] = p_.ent[i];
       update_thermo(p_, eos_, i);
     }
