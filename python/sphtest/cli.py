@@ -51,3 +51,4 @@ def main(argv=None):
 
 if __name__ == "__main__":
     main()
+    "ic",

@@ -1,0 +1,99 @@
+"""``sphtest ic``: write a test's initial conditions as PREFIX.tipsy + PREFIX.par + PREFIX.json."""
+from __future__ import annotations
+
+import sys
+import time
+
+import click
+
+from ..errors import UserError
+from ..ics import common, presets, sedov
+
+
+def _say(quiet: bool, text: str) -> None:
+    if not quiet:
+        click.echo(text, err=True)
+
+
+def _glass_progress(quiet: bool):
+    """Relaxation progress on stderr: one line every 50 steps."""
+    if quiet:
+        return None
+    start = time.perf_counter()
+
+    def report(row):
+        if row["step"] % 50 == 0:
+            click.echo(f"  glass: step {row['step']}, vrms {row['vrms']:.3g}, density noise "
+                       f"{row['density_noise']:.3g} ({time.perf_counter() - start:.0f} s)", err=True)
+    return report
+
+
+def _preset_help() -> str:
+    lines = []
+    for test, table in presets.PRESETS.items():
+        names = ", ".join(table)
+        lines.append(f"{test}: {names}")
+    return "; ".join(lines)
+
+
+@click.command("ic")
+@click.argument("test", type=click.Choice(sorted(presets.PRESETS)))
+@click.option("-o", "--output", "prefix", default=None, metavar="PREFIX",
+              help="Write PREFIX.tipsy, PREFIX.par, PREFIX.json (ladders: PREFIX-r<N>.*).")
+@click.option("--preset", default=None, metavar="NAME",
+              help=f"Named setup (default ci). {_preset_help()}. --list shows what each is.")
+@click.option("--dim", type=click.IntRange(1, 3), default=None, help="Space dimensions (default: the preset's).")
+@click.option("--resolution", type=click.IntRange(min=1), default=None, metavar="N",
+              help="sod: particles along x on the dense (left) side; sedov: particles per axis. "
+                   "Picks one IC from a ladder.")
+@click.option("--inject", type=click.Choice(sedov.INJECTIONS), default=None,
+              help="sedov: energy into a ball around the centre or into the one particle nearest it.")
+@click.option("--radius", type=float, default=None, metavar="R",
+              help="sedov ball: the particles within r < R (code lengths; thesis 0.02).")
+@click.option("--count", type=click.IntRange(min=1), default=None, metavar="K",
+              help="sedov ball: the K particles nearest the centre (default: 71 as the thesis, "
+                   "or those within r < 0.05 if 71 reach further).")
+@click.option("--energy", type=float, default=None, metavar="J",
+              help=f"sedov: blast energy in J (default {sedov.ENERGY_J:g}; per unit length in 2D, area in 1D).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the glasses' start positions.")
+@click.option("--cache", type=click.Path(file_okay=False), default=None, metavar="DIR",
+              help="Glass cache (default $SPHTEST_CACHE or ~/.cache/sphtest/glasses).")
+@click.option("--list", "list_presets", is_flag=True, help="List the presets with their particle counts and exit.")
+@click.option("-q", "--quiet", is_flag=True, help="No progress output.")
+def command(test, prefix, preset, dim, resolution, inject, radius, count, energy, seed, cache, list_presets,
+            quiet):
+    """Write the initial conditions of TEST (sod or sedov) as the thesis built them.
+
+    PREFIX.tipsy is the gas (big-endian, temp in K, rho and hsmooth = fBall/2 from a
+    density pass), PREFIX.par a pkdgrav3 2023 parameter file with the thesis's run
+    settings (achInFile and achOutName are basenames: run it from PREFIX's folder;
+    1D/2D files are sphtest-only), PREFIX.json the scene sidecar for `sphtest compare`.
+    Glasses are relaxed once and cached by their recipe.
+    """
+    if list_presets:
+        for p in presets.PRESETS[test].values():
+            counts = ", ".join(f"{b.resolution}: {_count(b)}" for b in presets.resolve(test, p.name))
+            click.echo(f"{p.name:<10} {p.dim}D  {p.description}  [{counts} particles]")
+        return 0
+    if prefix is None:
+        raise UserError("ic: no -o PREFIX; expected -o PREFIX (writes PREFIX.tipsy, PREFIX.par, PREFIX.json)")
+    if test == "sod" and energy is not None:
+        raise UserError("ic sod: --energy is for sedov; expected no --energy for sod")
+    builds = presets.resolve(test, preset, dim=dim, resolution=resolution, inject=inject, radius=radius,
+                             count=count)
+    for b in builds:
+        b.layout()        # refuse an impossible resolution before relaxing anything
+    for b in builds:
+        start = time.perf_counter()
+        _say(quiet, f"{test} {b.preset.name}: {b.dim}D, resolution {b.resolution}, {_count(b)} particles")
+        progress = _glass_progress(quiet or not sys.stderr.isatty())
+        ic = b.build(seed=seed, cache=cache, energy_J=energy,
+                     glass_options={"progress": progress} if progress else None)
+        files = common.write_ic(f"{prefix}{b.suffix}", ic)
+        _say(quiet, f"wrote {files.tipsy}, {files.par}, {files.json} ({time.perf_counter() - start:.1f} s)")
+    return 0
+
+
+def _count(build) -> int:
+    layout = build.layout()
+    return layout.n_total if hasattr(layout, "n_total") else layout.n
