@@ -79,6 +79,8 @@ def command(test, prefix, preset, dim, resolution, inject, radius, count, energy
         raise UserError("ic: no -o PREFIX; expected -o PREFIX (writes PREFIX.tipsy, PREFIX.par, PREFIX.json)")
     if test == "sod" and energy is not None:
         raise UserError("ic sod: --energy is for sedov; expected no --energy for sod")
+    if energy is not None:
+        sedov.check_energy(energy)
     builds = presets.resolve(test, preset, dim=dim, resolution=resolution, inject=inject, radius=radius,
                              count=count)
     for b in builds:

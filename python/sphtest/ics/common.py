@@ -58,7 +58,8 @@ def lattice(shape, box, offset: float = 0.5) -> np.ndarray:
 
     ``offset`` 0.5 puts points at cell centres; 0 puts one on the origin (even counts).
     """
-    axes = [(np.arange(n) + offset) * (b / n) - b / 2.0 for n, b in zip(shape, box)]
+    # (i + offset - n/2) * dx: symmetric about 0 to the last bit.
+    axes = [(np.arange(n) + offset - n / 2.0) * (b / n) for n, b in zip(shape, box)]
     mesh = np.meshgrid(*axes, indexing="ij")
     return glass_mod.wrap(np.stack([m.ravel(order="F") for m in mesh], axis=1), box)
 
