@@ -81,24 +81,37 @@ void CellList::build(const Vec3Array& pos, int dim_, const double* box_, double 
   for (int64_t i = 0; i < n; ++i) index[fill[cell_of[i]]++] = i;
 }
 
-void CellList::cells_near(const int* c, double radius, std::vector<int64_t>& out) const {
+void CellList::cells_near(const int* c, double radius, std::vector<Near>& out) const {
   int lo[3], hi[3];
+  bool full[3];
   for (int k = 0; k < 3; ++k) {
     const int reach = k < dim ? (int)std::ceil(radius / width[k]) : 0;
-    if (2 * reach + 1 >= ncell[k]) {  // every cell along this axis, once
+    full[k] = k < dim && 2 * reach + 1 >= ncell[k];
+    if (full[k] || k >= dim) {  // every cell along this axis, once
       lo[k] = 0; hi[k] = ncell[k] - 1;
     } else {
       lo[k] = c[k] - reach; hi[k] = c[k] + reach;
     }
   }
   out.clear();
+  Near nc;
+  for (int k = 0; k < 3; ++k) nc.per_pair[k] = full[k];
+  int idx[3];
   for (int z = lo[2]; z <= hi[2]; ++z) {
-    const int cz = ((z % ncell[2]) + ncell[2]) % ncell[2];
     for (int y = lo[1]; y <= hi[1]; ++y) {
-      const int cy = ((y % ncell[1]) + ncell[1]) % ncell[1];
       for (int x = lo[0]; x <= hi[0]; ++x) {
-        const int cx = ((x % ncell[0]) + ncell[0]) % ncell[0];
-        out.push_back(cell_index(cx, cy, cz));
+        const int v[3] = {x, y, z};
+        for (int k = 0; k < 3; ++k) {
+          const int n = ncell[k];
+          idx[k] = ((v[k] % n) + n) % n;
+          // v = idx + wraps * n: the particles of cell idx seen from cell c sit wraps boxes away.
+          const int wraps = (v[k] - idx[k]) / n;
+          nc.shift[k] = full[k] ? 0.0 : wraps * box[k];
+          nc.lo[k] = -0.5 * box[k] + idx[k] * width[k] + nc.shift[k];
+          nc.hi[k] = nc.lo[k] + width[k];
+        }
+        nc.cell = cell_index(idx[0], idx[1], idx[2]);
+        out.push_back(nc);
       }
     }
   }

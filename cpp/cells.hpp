@@ -25,8 +25,17 @@ struct CellList {
   int64_t ncells() const { return (int64_t)ncell[0] * ncell[1] * ncell[2]; }
   int64_t cell_index(int cx, int cy, int cz) const { return ((int64_t)cz * ncell[1] + cy) * ncell[0] + cx; }
   void coords_of(const double* x, int* c) const;
-  // The unique cells (flattened ids) within `radius` of cell c.
-  void cells_near(const int* c, double radius, std::vector<int64_t>& out) const;
+  // A cell to search and how to reach its particles: along an axis walked in
+  // full (few cells) the image is found per pair; otherwise it is this cell's
+  // fixed periodic shift (a multiple of the box length).
+  struct Near {
+    int64_t cell;
+    double shift[3];
+    bool per_pair[3];
+    double lo[3], hi[3];  // the cell's extent, shifted to the image searched
+  };
+  // The unique cells within `radius` of cell c.
+  void cells_near(const int* c, double radius, std::vector<Near>& out) const;
   // The ordering of particles by cell (for memory locality).
   std::vector<int64_t> order() const { return index; }
 };

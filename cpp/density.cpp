@@ -58,7 +58,7 @@ DensityResult compute_density(Particles& p, const CellList& cells, const Kernel&
 
 #pragma omp parallel reduction(+ : interactions) reduction(max : max_iter) if (n > PARALLEL_MIN)
   {
-    std::vector<int64_t> scratch;
+    NeighbourScratch scratch;
     std::vector<Candidate> cand;
 #pragma omp for schedule(dynamic, 64)
     for (int64_t i = 0; i < n; ++i) {

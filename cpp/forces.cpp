@@ -23,7 +23,7 @@ ForceResult compute_forces(Particles& p, const CellList& cells, const Kernel& K,
   int64_t interactions = 0, updates = 0;
 #pragma omp parallel reduction(+ : interactions, updates) if (n > PARALLEL_MIN)
   {
-    std::vector<int64_t> scratch;
+    NeighbourScratch scratch;
 #pragma omp for schedule(dynamic, 64)
     for (int64_t i = 0; i < n; ++i) {
       if (!p.active[i]) continue;

@@ -264,7 +264,7 @@ StepStats Simulation::step(double dDelta) {
       const double hmax = max_fball();
 #pragma omp parallel if (n > PARALLEL_MIN)
       {
-        std::vector<int64_t> scratch;
+        NeighbourScratch scratch;
 #pragma omp for schedule(dynamic, 64)
         for (int64_t i = 0; i < n; ++i) {
           if (!p_.active[i]) continue;

@@ -32,7 +32,7 @@ int64_t limit_rungs(Particles& p, const CellList& cells, const Config& cfg) {
     int64_t raised = 0;
 #pragma omp parallel reduction(+ : raised) if (n > PARALLEL_MIN)
     {
-      std::vector<int64_t> scratch;
+      NeighbourScratch scratch;
 #pragma omp for schedule(dynamic, 64)
       for (int64_t i = 0; i < n; ++i) {
         int r = p.rung[i];
