@@ -35,6 +35,4 @@ if(OpenMP_CXX_FOUND)
   target_link_libraries(_engine PRIVATE OpenMP::OpenMP_CXX)
 endif()
 target_compile_options(_engine PRIVATE -O3 -fno-math-errno -Wall -Wextra -Wno-unused-parameter)
-# Symbols stay in the module so profilers can name the hot loops.
-set_target_properties(_engine PROPERTIES LINK_FLAGS_RELEASE "")
 install(TARGETS _engine DESTINATION sphtest)
