@@ -170,6 +170,8 @@ def test_sod_resolution_that_breaks_the_ratio_is_refused():
         sod.sod_layout(1, 100)
     with pytest.raises(UserError, match="--dim 3"):
         sod.sod_layout(2, 64, "cube")
+    with pytest.raises(UserError, match="even number >= 16"):
+        sod.sod_layout(3, 8, "cube")
 
 
 # -- Sedov ---------------------------------------------------------------------------------
@@ -283,6 +285,16 @@ def test_preset_ladders_and_overrides():
         presets.resolve("sod", "ci", inject="ball")
     with pytest.raises(UserError, match="ladder-3d"):
         presets.resolve("sod", "nope")
+
+
+@pytest.mark.slow
+def test_sod_cube_ci_halves_are_exact(cache):
+    ic = sod.make_sod(3, 16, "cube", cache=cache, glass_options=fast(3))
+    x = ic.snapshot.gas["x"].astype(float)
+    assert len(x) == 32 ** 3 // 2 + 16 ** 3 // 2 and np.count_nonzero(x < 0) == 32 ** 3 // 2
+    assert ic.scene["box"] == [1.0, 1.0, 1.0] and ic.scene["geometry"] == "cube"
+    assert np.median(ic.snapshot.gas["rho"][np.abs(x + 0.25) < 0.1]) == pytest.approx(16 / 9, rel=0.03)
+    assert np.median(ic.snapshot.gas["rho"][np.abs(x - 0.25) < 0.1]) == pytest.approx(2 / 9, rel=0.03)
 
 
 @pytest.mark.slow

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import tipsy
 from ..errors import UserError
 from ..units import Units
 from . import common
@@ -170,7 +171,7 @@ def sedov_from_block(layout: SedovLayout, block, *, inject: str = "ball", radius
     T_hot = injection_temperature(energy_J, mass, len(chosen), units, gamma)
     temp[chosen] = T_hot
 
-    snap = common.tipsy.gas_snapshot(0.0, mass, pos, rho=rho, temp=temp, hsmooth=fball / 2.0,
+    snap = tipsy.gas_snapshot(0.0, mass, pos, rho=rho, temp=temp, hsmooth=fball / 2.0,
                                      metals=0.0, phi=0.0, byteorder="big")
     parameters = common.run_parameters(dim=layout.dim, box=layout.box, gamma=gamma, units=units,
                                        eta_courant=eta_courant, n_steps=n_steps, dDelta=dDelta,

@@ -113,7 +113,9 @@ def sod_layout(dim: int = 3, resolution: int = 256, geometry: str = "tube", cros
     _need(n == resolution and n > 0, f"--resolution {resolution!r}", "a positive integer")
     if geometry == "cube":
         _need(dim == 3, f"the cube geometry in {dim}D", "--dim 3")
-        _need(n % 2 == 0, f"--resolution {n} for the cube", "an even number (half of an N^3 glass)")
+        # The sparse half is relaxed as N/2 x N x N: at least 8 across for the kernel.
+        _need(n % 2 == 0 and n >= 16, f"--resolution {n} for the cube",
+              "an even number >= 16 (the x >= 0 half of an N^3 glass, 8 or more particles across)")
         dense = Block((2 * n,) * 3, (1.0,) * 3, (2, 1, 1))
         sparse = Block((n,) * 3, (1.0,) * 3, (2, 1, 1))
         return SodLayout("cube", 3, n, dense, sparse, (1.0, 1.0, 1.0), dense.n // 2, sparse.n // 2)
