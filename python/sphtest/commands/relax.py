@@ -1,0 +1,286 @@
+"""``sphtest relax``: make a glass, relax an existing distribution, or run a
+relaxation parameter file; write Tipsy + sidecar, a per-step history and figures."""
+from __future__ import annotations
+
+import csv
+import io
+import sys
+from pathlib import Path
+
+import click
+import numpy as np
+
+from .. import atomic, glass as G, tipsy
+from ..engine import EngineConfig
+from ..errors import UserError
+from ..glass_quality import format_quality, infer_grid_shape, measure_density, quality
+from ..units import Units
+
+
+def _numbers(text, name, kind=float):
+    try:
+        values = tuple(kind(v) for v in str(text).split(","))
+    except ValueError:
+        raise UserError(f"--{name}: {text!r}; expected comma-separated numbers") from None
+    return values
+
+
+class _Progress:
+    """Step, noise and vrms on the terminal (one overwritten line on a tty, else every ~5 %)."""
+
+    def __init__(self, steps: int, quiet: bool):
+        self.steps, self.quiet = steps, quiet
+        self.tty = sys.stderr.isatty()
+        self.every = max(1, steps // 20)
+
+    def __call__(self, row):
+        if self.quiet:
+            return
+        step = row["step"]
+        text = (f"step {step:5d}/{self.steps}  t = {row['time']:.4g}  density noise "
+                f"{100 * row['density_noise']:.3f} %  vrms {row['vrms']:.3g}")
+        if self.tty:
+            click.echo("\r" + text, nl=False, err=True)
+            if step == self.steps:
+                click.echo("", err=True)
+        elif step % self.every == 0 or step == self.steps:
+            click.echo(text, err=True)
+
+    def done(self):
+        if not self.quiet and self.tty:
+            click.echo("", err=True)
+
+
+def _say(quiet, text):
+    if not quiet:
+        click.echo(text)
+
+
+def write_history(path, history) -> None:
+    """The per-step history as CSV (columns of glass.HISTORY_COLUMNS)."""
+    buf = io.StringIO()
+    writer = csv.writer(buf)
+    writer.writerow(G.HISTORY_COLUMNS)
+    for row in history:
+        writer.writerow(["" if row.get(c) is None else row.get(c) for c in G.HISTORY_COLUMNS])
+    atomic.write_text(path, buf.getvalue())
+
+
+def _outputs(out: Path):
+    stem = out.with_suffix("") if out.suffix else out
+    return {"history": Path(f"{stem}_history.csv"), "density": Path(f"{stem}_density.png"),
+            "vrms": Path(f"{stem}_vrms.png"), "slice": Path(f"{stem}_slice.png")}
+
+
+def _figures(out: Path, before, after, history, box, quiet):
+    from .. import plots_glass
+
+    paths = _outputs(out)
+    write_history(paths["history"], history)
+    plots_glass.density_before_after(paths["density"], before, after,
+                                     labels=("start", f"after {history[-1]['step']} steps"))
+    plots_glass.vrms_history(paths["vrms"], history, label=out.name)
+    plots_glass.particle_slice(paths["slice"], after[0], box, rho=after[1], title=f"{out.name}: slice")
+    _say(quiet, "wrote " + ", ".join(str(p) for p in paths.values()))
+
+
+def _resolve_infile(par_path: Path, name: str) -> Path:
+    p = Path(name)
+    if p.is_absolute():
+        return p
+    beside = par_path.parent / p
+    return beside if beside.exists() or not p.exists() else p
+
+
+def _run_parfile(par_file, steps, out, quiet, threads):
+    """Run a pkdgrav3 relaxation parameter file as given (nSteps from --steps if set)."""
+    from .. import params as parameters
+
+    overrides = {"nSteps": int(steps)} if steps is not None else None
+    prm = parameters.load(par_file, overrides=overrides)
+    parameters.check_for_builtin_engine(prm)
+    for warning in prm.warnings:
+        _say(quiet, f"warning: {warning}")
+    infile = prm.get("achInFile") or ""
+    if not infile:
+        raise UserError(f"{prm.label()}: achInFile is not set; expected the IC to relax")
+    ic_path = _resolve_infile(Path(par_file), infile)
+    snap = tipsy.read(ic_path)
+    values = prm.values
+    config = EngineConfig.from_params(values, threads=threads)
+    config.box = parameters.box_lengths(prm)
+    dim = config.dim
+    box = tuple(config.box[:dim])
+    units = Units.from_params(values, source=prm.label())
+    mu = float(values.get("dMeanMolWeight", 1.0))
+    gamma = config.gamma
+    n_steps, dDelta, damper = int(values["nSteps"]), float(values["dDelta"]), float(values["dVelocityDamper"])
+    gas = snap.gas
+    pos = snap.gas_pos()[:, :dim]
+    u = units.u_from_T(np.asarray(gas["temp"], dtype=np.float64), gamma, mu)
+    _say(quiet, f"{prm.label()}: {len(gas)} particles from {ic_path}, box {' x '.join(f'{b:g}' for b in box)} "
+                f"(from the parameter file), {n_steps} steps of dDelta {dDelta:g}, damper {damper:g}")
+    rho0 = measure_density(pos, box, dim, threads=threads)
+    progress = _Progress(n_steps, quiet)
+    pos_out, history, eng = G.relax(pos, box, dim, steps=n_steps, dDelta=dDelta, damper=damper, config=config,
+                                    u=u, u0=None, mass=np.asarray(gas["mass"], dtype=np.float64),
+                                    vel=snap.gas_vel()[:, :dim], progress=progress, threads=threads)
+    progress.done()
+    state = eng.state()
+    temp = units.T_from_u(state["u"], gamma, mu)
+    c0 = float(np.mean(state["sound"]))
+    q = quality(pos_out, box, dim, temperature=temp, vel=state["vel"][:, :dim], sound_speed=c0, threads=threads)
+    out = Path(out) if out else Path(f"{values.get('achOutName') or 'relax'}.tipsy")
+    snap_out = tipsy.gas_snapshot(state["time"], state["mass"], state["pos"], vel=state["vel"], rho=state["rho"],
+                                  temp=temp, hsmooth=state["fball"] / 2.0)
+    tipsy.write(out, snap_out)
+    side = {"kind": "glass", "n": int(eng.n), "dim": dim, "box": list(box), "parameter_file": str(par_file),
+            "input": str(ic_path), "gamma": gamma, "units": units.as_dict(),
+            "recipe": {"parameter_file": str(par_file), "steps": n_steps, "steps_done": history[-1]["step"],
+                       "dDelta": dDelta, "damper": damper, "kernel": config.kernel, "n_smooth": config.n_smooth},
+            "quality": q}
+    atomic.write_text(G.sidecar_path(out), _json(side))
+    _say(quiet, f"wrote {out} and {G.sidecar_path(out)}")
+    _say(quiet, "quality: " + format_quality(q))
+    _figures(out, (pos, rho0), (pos_out, measure_density(pos_out, box, dim, threads=threads)), history, box, quiet)
+
+
+def _json(data) -> str:
+    import json
+
+    return json.dumps(G._jsonable(data), indent=2) + "\n"
+
+
+@click.command("relax")
+@click.argument("par_file", metavar="[PARFILE.par]", required=False, type=click.Path(dir_okay=False))
+@click.option("--shape", help="Particle grid, e.g. 128,16,16 (prod = N); the start is laid on it.")
+@click.option("--box", "box_text", help="Box lengths in code units, e.g. 1,0.125,0.125 (centred on 0).")
+@click.option("--dim", type=int, default=None, help="Dimension 1, 2 or 3 [default: number of --shape entries].")
+@click.option("--start", type=click.Choice(G.START_KINDS), default="perturbed", show_default=True,
+              help="Start distribution: perturbed grid (U(0.1,0.9) of a cell), uniform random, grid + random velocities.")
+@click.option("--velocity", type=float, default=0.0, show_default=True,
+              help="RMS start speed for --start grid-velocities [code units].")
+@click.option("--seed", type=int, default=0, show_default=True, help="Random seed (reproducible starts).")
+@click.option("--steps", type=int, default=None,
+              help=f"Relaxation steps [default: {G.RECOMMENDED['steps']}; a parameter file's nSteps].")
+@click.option("--dt", "dDelta", type=float, default=None,
+              help=f"Base step dDelta [code time; default: {G.RECOMMENDED['courant']:g} spacing / sound speed].")
+@click.option("--damper", type=float, default=G.RECOMMENDED["damper"], show_default=True,
+              help="dVelocityDamper: e-foldings of velocity per base step.")
+@click.option("--kernel", type=int, default=G.RECOMMENDED["kernel"], show_default=True,
+              help="Relaxation kernel: 0 cubic spline, 1-3 Wendland C2/C4/C6.")
+@click.option("--nsmooth", type=float, default=None,
+              help="Relaxation neighbour number [default: 32 (3D cubic spline) / 128 (3D Wendland); less in 1D/2D].")
+@click.option("--gamma", type=float, default=1.4, show_default=True, help="Adiabatic index dConstGamma.")
+@click.option("--alpha", type=float, default=G.RECOMMENDED["alpha"], show_default=True, help="Viscosity alpha.")
+@click.option("--beta", type=float, default=G.RECOMMENDED["beta"], show_default=True, help="Viscosity beta.")
+@click.option("--temperature", type=float, default=G.THESIS_TEMPERATURE, show_default=True,
+              help="Temperature T* at the mean density [K].")
+@click.option("--units", "units_text", default="0.02,1.96e4", show_default=True,
+              help="Code units KPC,MSOL (dKpcUnit, dMsolUnit).")
+@click.option("--isentrope-every", type=int, default=G.RECOMMENDED["isentrope_every"], show_default=True,
+              help="Put every particle back on the isentrope every K steps (0: only at the start).")
+@click.option("--stop-at", "stop_at", multiple=True, metavar="NAME=VALUE",
+              help="Stop once the target is met: noise=0.002 (density sigma/mean, cubic spline) or vrms=1e-5.")
+@click.option("--tile", "tile_text", default=None, help="Repeat the relaxed glass n,m,k times before writing.")
+@click.option("--input", "input_path", type=click.Path(dir_okay=False, exists=True), default=None,
+              help="Relax this Tipsy file's gas instead of a new start.")
+@click.option("--threads", type=int, default=0, help="Engine threads [default: OMP_NUM_THREADS or all cores].")
+@click.option("--quiet", is_flag=True, help="No progress output (for CI).")
+@click.option("-o", "--output", "out", type=click.Path(dir_okay=False), default=None,
+              help="Output Tipsy file (a sidecar OUT.json, OUT_history.csv and OUT_*.png go beside it).")
+def command(par_file, shape, box_text, dim, start, velocity, seed, steps, dDelta, damper, kernel, nsmooth, gamma,
+            alpha, beta, temperature, units_text, isentrope_every, stop_at, tile_text, input_path, threads, quiet,
+            out):
+    """Make a glass-like particle distribution by damped relaxation (thesis §3.3).
+
+    \b
+    sphtest relax --shape 128,16,16 --box 1,0.125,0.125 -o glass.tipsy
+    sphtest relax --input FILE.tipsy --steps 800 -o relaxed.tipsy
+    sphtest relax PARFILE.par [--steps N]
+
+    Particles start on one isentrope (T_i = T* (rho*/rho_i)^(1-gamma)) and, with
+    --isentrope-every K, are put back on it every K steps. Quality figures (density
+    and pressure noise with the cubic spline at nSmooth 32 in 3D, vrms, structure
+    factor at the start grid's wave vectors) are printed and stored in the sidecar.
+    """
+    if par_file is not None:
+        if shape or input_path:
+            raise UserError(f"{par_file}: a parameter file with --shape/--input; expected one of them")
+        if steps is not None and steps < 0:
+            raise UserError(f"--steps: {steps}; expected a step count >= 0")
+        _run_parfile(par_file, steps, out, quiet, threads)
+        return
+    if out is None:
+        raise UserError("-o: no output file given; expected -o OUT.tipsy")
+    if damper < 0:
+        raise UserError(f"--damper: {damper:g}; expected a damping >= 0 (e-foldings of velocity per step)")
+    if not temperature > 0:
+        raise UserError(f"--temperature: {temperature:g}; expected a temperature > 0 K")
+    unit_values = _numbers(units_text, "units")
+    if len(unit_values) != 2:
+        raise UserError(f"--units: {units_text!r}; expected KPC,MSOL, e.g. 0.02,1.96e4")
+    try:
+        units = Units(*unit_values)
+    except ValueError as err:
+        raise UserError(f"--units: {units_text}: {err}") from None
+    stop = G._parse_stop(",".join(stop_at)) if stop_at else None
+    steps = G.RECOMMENDED["steps"] if steps is None else steps
+    if steps < 0:
+        raise UserError(f"--steps: {steps}; expected a step count >= 0")
+    u0 = float(units.u_from_T(temperature, gamma))
+    box_given = _numbers(box_text, "box") if box_text else None
+    out = Path(out)
+
+    if input_path:
+        glass, source = G.read_glass(input_path, box=box_given, dim=dim)
+        snap = tipsy.read(input_path)
+        density = float(np.sum(snap.gas["mass"])) / glass.volume
+        box, dim, pos0, vel0 = glass.box, glass.dim, glass.pos, snap.gas_vel()[:, : glass.dim]
+        grid_shape = infer_grid_shape(glass.n, box, dim)
+        _say(quiet, f"{input_path}: {glass.n} particles, box {' x '.join(f'{b:g}' for b in box)} from the {source}")
+        recipe = {"input": str(input_path), "box_from": source}
+    else:
+        if not shape:
+            raise UserError("--shape: not given; expected a particle grid such as 32,32,32 (or --input / PARFILE)")
+        shape_t = _numbers(shape, "shape", int)
+        dim = len(shape_t) if dim is None else dim
+        if dim not in (1, 2, 3):
+            raise UserError(f"--dim: {dim}; expected 1, 2 or 3")
+        if box_given is None:
+            raise UserError("--box: not given; expected box lengths such as 1,1,1")
+        box = box_given
+        pos0, vel0 = G.start_positions(start, shape_t, box, dim, seed=seed, velocity=velocity)
+        density, grid_shape = 1.0, (shape_t if start != "random" else None)
+        recipe = {"shape": list(shape_t), "start": start, "seed": seed, "velocity": velocity}
+    n = pos0.shape[0]
+    nsmooth = G.default_n_smooth(kernel, dim) if nsmooth is None else nsmooth
+    if dDelta is None:
+        spacing = (float(np.prod(box)) / n) ** (1.0 / dim)
+        dDelta = G.RECOMMENDED["courant"] * spacing / G.sound_speed(u0, gamma)
+    _say(quiet, f"relaxing {n} particles in {dim}D: {steps} steps of dDelta {dDelta:.4g}, damper {damper:g}, "
+                f"kernel {kernel} nSmooth {nsmooth:g}, isentrope every {isentrope_every or 'never'}")
+    rho0 = measure_density(pos0, box, dim, threads=threads)
+    progress = _Progress(steps, quiet)
+    pos, history, eng = G.relax(pos0, box, dim, steps=steps, dDelta=dDelta, damper=damper, kernel=kernel,
+                                n_smooth=nsmooth, gamma=gamma, alpha=alpha, beta=beta,
+                                isentrope_every=isentrope_every, stop_at=stop, u0=u0, vel=vel0, progress=progress,
+                                threads=threads)
+    progress.done()
+    u_rel = eng.get("u") / u0
+    q = quality(pos, box, dim, temperature=u_rel, grid_shape=grid_shape, vel=eng.get("vel")[:, :dim],
+                sound_speed=G.sound_speed(u0, gamma), threads=threads)
+    recipe.update({"box": list(box), "dim": dim, "steps": steps, "steps_done": history[-1]["step"],
+                   "dDelta": dDelta, "damper": damper, "kernel": kernel, "n_smooth": nsmooth, "gamma": gamma,
+                   "alpha": alpha, "beta": beta, "isentrope_every": isentrope_every, "stop_at": stop or {},
+                   "temperature": temperature, "u0": u0})
+    glass = G.Glass(pos=pos, box=tuple(box), dim=dim, recipe=recipe, quality=q, u_rel=u_rel)
+    _say(quiet, "quality: " + format_quality(q))
+    final = glass
+    if tile_text:
+        final = G.tile(glass, _numbers(tile_text, "tile", int))
+        _say(quiet, f"tiled {tile_text}: {final.n} particles in {' x '.join(f'{b:g}' for b in final.box)}")
+    G.write_glass(out, final, temperature, units, gamma, density=density)
+    _say(quiet, f"wrote {out} and {G.sidecar_path(out)}")
+    rho1 = measure_density(pos, box, dim, threads=threads)
+    _figures(out, (pos0, rho0), (pos, rho1), history, box, quiet)
