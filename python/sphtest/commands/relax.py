@@ -37,7 +37,7 @@ class _Progress:
         if self.quiet:
             return
         step = row["step"]
-        text = (f"step {step:5d}/{self.steps}  t = {row['time']:.4g}  density noise "
+        text = (f"step {step:5d}/{self.steps}  t = {row['time']:.4g}  density noise (relax kernel) "
                 f"{100 * row['density_noise']:.3f} %  vrms {row['vrms']:.3g}")
         if self.tty:
             click.echo("\r" + text, nl=False, err=True)
