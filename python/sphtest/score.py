@@ -1,0 +1,510 @@
+"""Scores: metrics of a snapshot against its scene's exact solution, bounds and verdicts.
+
+Sod (``score_sod``), inside the valid window (where the periodic tube's second
+interface has not reached, and |x - x0| < Lx/4 as in the thesis):
+
+- ``L1_rho``, ``L1_P``, ``L1_v``, ``L1_u``: mean over the particles of |q_i - q(x_i)|,
+  normalised by rho_L, P_L, c_L (the left sound speed) and P_L/rho_L, so they compare
+  across unit systems; ``L1_*_binned``: the same for the bin means (bins one h_L
+  wide) against the exact value at the bin centre.
+- ``shock_pos_err``, ``contact_pos_err``, ``rarefaction_head_err``,
+  ``rarefaction_tail_err``: measured minus exact position **in units of h_L**, the
+  left smoothing length (Tipsy hsmooth = fBall/2, median over the undisturbed left
+  gas; the left interparticle spacing (m/rho_L)^(1/dim) when the snapshot has no
+  hsmooth). A position is where the binned density crosses a level: the shock the
+  midpoint of rho*_R and rho_R, the contact the midpoint of rho*_L and rho*_R, the
+  rarefaction head and tail 2% of the fan's jump below rho_L and above rho*_L
+  (on a running mean over >= 16 particles instead of bins).
+  The exact position is the same estimator on the exact density at the same
+  particles in the same bins, so the estimator's own bias cancels; the analytic
+  positions are in the details.
+- ``plateau_rho_err``, ``plateau_P_err``, ``plateau_v_err``: relative error of the
+  mean over the middle half of the two star plateaus (the larger of the two, signed).
+- ``P_blip``: max |P_bin - P*| / P* within 3 h_L of the contact.
+- ``v_noise``, ``shock_width``, ``pairing_fraction``: the detectors of
+  :mod:`sphtest.detectors` (post-shock velocity scatter over c_L, shock width in h_L,
+  fraction of particles in pairs).
+
+Sedov (``score_sedov``), radii from the blast centre (minimum image):
+
+- ``shock_radius``: the outer half-peak crossing of the binned radial density
+  (bins h0/2 wide, h0 the ambient smoothing length); ``shock_radius_exact``: the
+  analytic r_s; ``shock_radius_ratio``: the run's estimate over the same estimate of
+  the exact density sampled at the run's own particles and binned the same way
+  (bias-free), ``shock_radius_err`` = ratio - 1.
+- ``L1_rho_radial``: mean over the bins inside 1.2 r_s of |rho_bin - rho(r_centre)| / rho0.
+- ``peak_compression``: binned peak rho / rho0; ``peak_compression_ratio``: over the
+  strong-shock value (gamma+1)/(gamma-1); ``peak_compression_err`` = ratio - 1.
+- ``sphericity``: std/mean of the shock radius over direction cones.
+- ``energy_err``: (kinetic + thermal - ambient thermal) / injected energy - 1.
+
+Every bound is a maximum of the metric's **absolute value**; ratios are
+informative, their ``*_err`` companions are what bounds apply to.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import detectors
+from .analytic import riemann
+from .analytic import sedov as sedov_analytic
+from .errors import UserError
+from .units import Units
+
+# Bounds per scene preset: max |metric|. Chosen loosely (a healthy cubic-spline run
+# with alpha ~ 1 passes with room to spare, a broken one does not); to be calibrated
+# from measured resolution ladders, so keep them all here.
+PRESET_BOUNDS: dict[str, dict[str, float]] = {
+    "sod-1d": {
+        "L1_rho": 0.03, "L1_P": 0.03, "L1_v": 0.05, "L1_u": 0.15,   # normalised (see module doc)
+        "L1_rho_binned": 0.04, "L1_P_binned": 0.04, "L1_v_binned": 0.06, "L1_u_binned": 0.2,
+        "shock_pos_err": 3.0, "contact_pos_err": 4.0,               # in h_L
+        "rarefaction_head_err": 4.0, "rarefaction_tail_err": 4.0,
+        "plateau_rho_err": 0.03, "plateau_P_err": 0.03, "plateau_v_err": 0.05,
+        "P_blip": 0.5, "v_noise": 0.03, "shock_width": 8.0,
+        "pairing_fraction": 0.02, "bad_particles": 0,
+    },
+    "sod-2d": {
+        "L1_rho": 0.04, "L1_P": 0.04, "L1_v": 0.06, "L1_u": 0.2,
+        "L1_rho_binned": 0.05, "L1_P_binned": 0.05, "L1_v_binned": 0.07, "L1_u_binned": 0.25,
+        "shock_pos_err": 3.0, "contact_pos_err": 4.0,
+        "rarefaction_head_err": 4.0, "rarefaction_tail_err": 4.0,
+        "plateau_rho_err": 0.04, "plateau_P_err": 0.04, "plateau_v_err": 0.06,
+        "P_blip": 0.5, "v_noise": 0.06, "shock_width": 8.0,
+        "pairing_fraction": 0.02, "bad_particles": 0,
+    },
+    # The thesis's long tube (256x32x32 | 128x16x16) is the reference 3D case.
+    "sod-3d": {
+        "L1_rho": 0.05, "L1_P": 0.05, "L1_v": 0.08, "L1_u": 0.25,
+        "L1_rho_binned": 0.06, "L1_P_binned": 0.06, "L1_v_binned": 0.09, "L1_u_binned": 0.3,
+        "shock_pos_err": 3.0, "contact_pos_err": 5.0,
+        "rarefaction_head_err": 5.0, "rarefaction_tail_err": 5.0,
+        "plateau_rho_err": 0.05, "plateau_P_err": 0.05, "plateau_v_err": 0.08,
+        "P_blip": 0.6, "v_noise": 0.08, "shock_width": 8.0,
+        "pairing_fraction": 0.02, "bad_particles": 0,
+    },
+    "sedov-2d": {
+        "shock_radius_err": 0.05, "L1_rho_radial": 0.3, "peak_compression_err": 0.6,
+        "sphericity": 0.05, "energy_err": 0.05, "pairing_fraction": 0.05, "bad_particles": 0,
+    },
+    # Thesis: 128^3 glass, ball or single-particle injection, 300 steps of 5e-4.
+    "sedov-3d": {
+        "shock_radius_err": 0.05, "L1_rho_radial": 0.3, "peak_compression_err": 0.6,
+        "sphericity": 0.05, "energy_err": 0.05, "pairing_fraction": 0.05, "bad_particles": 0,
+    },
+}
+
+# Every metric each test reports (a value may be None where it cannot be measured).
+SOD_METRICS = (
+    "L1_rho", "L1_P", "L1_v", "L1_u", "L1_rho_binned", "L1_P_binned", "L1_v_binned", "L1_u_binned",
+    "shock_pos_err", "contact_pos_err", "rarefaction_head_err", "rarefaction_tail_err",
+    "plateau_rho_err", "plateau_P_err", "plateau_v_err", "P_blip", "v_noise", "shock_width",
+    "pairing_fraction", "bad_particles",
+)
+SEDOV_METRICS = (
+    "shock_radius", "shock_radius_exact", "shock_radius_ratio", "shock_radius_err", "L1_rho_radial",
+    "peak_compression", "peak_compression_ratio", "peak_compression_err", "sphericity", "energy_err",
+    "pairing_fraction", "bad_particles",
+)
+METRICS = {"sod": SOD_METRICS, "sedov": SEDOV_METRICS}
+
+# Levels of the rarefaction head/tail estimators, as fractions of the fan's density jump.
+_RAREFACTION_LEVEL = 0.02
+_FAN_MIN_PARTICLES = 16
+# The Sod comparison stays within this fraction of the tube from the main interface.
+_SOD_HALF_WINDOW = 0.25
+# Contact-blip search half-width, in h_L.
+_BLIP_HALF_WIDTH = 3.0
+# Sedov: L1 radius and the radial extent of the profile, in units of r_s.
+_SEDOV_L1_EXTENT = 1.2
+_SEDOV_PROFILE_EXTENT = 1.6
+
+
+class OutsideValidity(UserError):
+    """The snapshot's time is outside where the exact solution holds (e.g. after the tube's waves meet)."""
+
+
+@dataclass
+class Particles:
+    """Gas particles of a snapshot in code units (positions (N, 3), zeros in unused coordinates)."""
+
+    pos: np.ndarray
+    vel: np.ndarray
+    mass: np.ndarray
+    rho: np.ndarray
+    u: np.ndarray
+    P: np.ndarray
+    h: np.ndarray  # Tipsy hsmooth = fBall/2 (0 when the writer did not set it)
+
+    @property
+    def n(self) -> int:
+        return len(self.mass)
+
+
+@dataclass
+class Score:
+    """Metrics of one snapshot (``None`` where not measurable), details and arrays for figures."""
+
+    test: str
+    time: float
+    metrics: dict
+    details: dict = field(default_factory=dict)
+    profile: dict = field(default_factory=dict)  # numpy arrays for plots; not for JSON
+
+
+def particles(snapshot, scene: dict) -> Particles:
+    """Code-unit particle fields of ``snapshot``: u and P from the Tipsy temperature (K).
+
+    u = T k_B / ((gamma - 1) mu m_H) with the scene's units and mu; P = (gamma - 1) rho u.
+    """
+    gas = snapshot.gas
+    units = Units.from_dict(scene["units"])
+    gamma = float(scene["gamma"])
+    mu = float(scene["mean_molecular_weight"])
+    rho = np.asarray(gas["rho"], dtype=float)
+    u = np.asarray(units.u_from_T(np.asarray(gas["temp"], dtype=float), gamma, mu), dtype=float)
+    return Particles(pos=snapshot.gas_pos(), vel=snapshot.gas_vel(), mass=np.asarray(gas["mass"], dtype=float),
+                     rho=rho, u=u, P=(gamma - 1.0) * rho * u, h=np.asarray(gas["hsmooth"], dtype=float))
+
+
+def _mean(values):
+    values = np.asarray(values, dtype=float)
+    return float(np.mean(values)) if values.size else None
+
+
+def _finite_or_none(value):
+    if value is None:
+        return None
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def _closest_falling_crossing(xc, q, level, lo, hi, target):
+    """The falling crossing of ``level`` in [lo, hi] closest to ``target`` (None if none)."""
+    pos, direction = detectors.level_crossings(xc, q, level)
+    pos = pos[(direction < 0) & (pos >= lo) & (pos <= hi)]
+    if not len(pos):
+        return None
+    return float(pos[np.argmin(np.abs(pos - target))])
+
+
+def _smoothing_length(p: Particles, sel, rho_ref: float, dim: int) -> tuple[float, str]:
+    """Median hsmooth over ``sel``, else the interparticle spacing at ``rho_ref``."""
+    h = p.h[sel]
+    h = h[h > 0]
+    if len(h):
+        return float(np.median(h)), "hsmooth"
+    return float((np.median(p.mass) / rho_ref) ** (1.0 / dim)), "spacing"
+
+
+def _pairing(p: Particles, scene: dict, dim: int) -> float | None:
+    ok = p.rho > 0
+    if np.count_nonzero(ok) < 2:
+        return None
+    spacing = np.where(ok, p.mass / np.where(ok, p.rho, 1.0), np.nan) ** (1.0 / dim)
+    fball = 2.0 * p.h if np.all(p.h > 0) else None
+    det = detectors.pairing(p.pos[ok], scene["box"], dim, None if fball is None else fball[ok], spacing[ok])
+    return det.value
+
+
+# ----------------------------------------------------------------------------- Sod
+
+def sod_tube(scene: dict) -> riemann.PeriodicTube:
+    """The scene's periodic tube as an exact two-interface Riemann problem."""
+    left = riemann.State(scene["left"]["rho"], scene["left"]["v"], scene["left"]["P"])
+    right = riemann.State(scene["right"]["rho"], scene["right"]["v"], scene["right"]["P"])
+    return riemann.PeriodicTube(left, right, float(scene["gamma"]), length=float(scene["box"][0]),
+                                x0=float(scene["interfaces"][0]))
+
+
+def sod_window(scene: dict, t: float) -> tuple[float, float]:
+    """The x range compared at elapsed time ``t``: the tube's valid window within |x - x0| < Lx/4."""
+    tube = sod_tube(scene)
+    limit = min(tube.valid_until(), float(scene["valid_until"]))
+    if t > limit:
+        raise OutsideValidity(f"{scene.get('snapshot', 'snapshot')}: elapsed time {t:.6g} is after the "
+                              f"tube's waves meet (valid until {limit:.6g}); expected t <= {limit:.6g}")
+    lo, hi = tube.valid_window(t)
+    x0, length = tube.x0, tube.length
+    return max(lo, x0 - _SOD_HALF_WINDOW * length), min(hi, x0 + _SOD_HALF_WINDOW * length)
+
+
+def score_sod(p: Particles, scene: dict, t: float) -> Score:
+    """Sod metrics at elapsed time ``t`` > 0 (see the module docstring)."""
+    if not t > 0:
+        raise ValueError("the Sod comparison needs an elapsed time > 0")
+    tube = sod_tube(scene)
+    sol = tube.main
+    dim = int(scene["dim"])
+    gamma = float(scene["gamma"])
+    L, R = tube.left, tube.right
+    c_left = L.sound_speed(gamma)
+    x0, length = tube.x0, tube.length
+    lo, hi = sod_window(scene, t)
+
+    # x relative to the tube, wrapped into [x0 - L/2, x0 + L/2).
+    x = np.mod(p.pos[:, 0] - x0 + 0.5 * length, length) - 0.5 * length + x0
+    sel = (x >= lo) & (x < hi)
+    if np.count_nonzero(sel) < 4:
+        raise UserError(f"{scene.get('snapshot', 'snapshot')}: only {np.count_nonzero(sel)} particles in the "
+                        f"valid window [{lo:.6g}, {hi:.6g}); expected a resolved tube")
+    xw = x[sel]
+    run = {"rho": p.rho[sel], "P": p.P[sel], "v": p.vel[sel, 0], "u": p.u[sel]}
+    ex = tube.profile(xw, t)
+    exact = {"rho": ex["rho"], "P": ex["p"], "v": ex["u"], "u": ex["e"]}
+    norms = {"rho": L.rho, "P": L.p, "v": c_left, "u": L.p / L.rho}
+
+    waves = sol.waves()
+    standard = sol.left_wave.kind == "rarefaction" and sol.right_wave.kind == "shock"
+    x_head = x0 + sol.left_wave.head * t
+    x_tail = x0 + sol.left_wave.tail * t
+    x_contact = x0 + sol.u_star * t
+    x_shock = x0 + sol.right_wave.head * t
+    undisturbed = sel & (x < x_head)
+    h_left, h_source = _smoothing_length(p, undisturbed if np.any(undisturbed) else sel, L.rho, dim)
+
+    metrics: dict = {}
+    for q in ("rho", "P", "v", "u"):
+        metrics[f"L1_{q}"] = float(np.mean(np.abs(run[q] - exact[q]))) / norms[q]
+
+    nb = max(int(math.floor((hi - lo) / h_left)), 8)
+    edges = lo + (hi - lo) * np.arange(nb + 1) / nb
+    centres = 0.5 * (edges[:-1] + edges[1:])
+    ex_c = tube.profile(centres, t)
+    exact_centre = {"rho": ex_c["rho"], "P": ex_c["p"], "v": ex_c["u"], "u": ex_c["e"]}
+    bins = {}
+    for q in ("rho", "P", "v", "u"):
+        _, count, mean, std = detectors.binned(xw, run[q], edges)
+        bins[q] = (mean, std)
+        ok = count > 0
+        metrics[f"L1_{q}_binned"] = float(np.mean(np.abs(mean[ok] - exact_centre[q][ok]))) / norms[q]
+    _, _, exact_binned_rho, _ = detectors.binned(xw, exact["rho"], edges)
+    rho_bin = bins["rho"][0]
+
+    details = {"window": [lo, hi], "h_left": h_left, "h_left_from": h_source, "length_unit": "h_left",
+               "n_window": int(np.count_nonzero(sel)), "bin_width": (hi - lo) / nb,
+               "exact_positions": {"rarefaction_head": x_head, "rarefaction_tail": x_tail,
+                                   "contact": x_contact, "shock": x_shock},
+               "p_star": sol.p_star, "u_star": sol.u_star,
+               "rho_star_left": sol.rho_star_left, "rho_star_right": sol.rho_star_right}
+    measured = {}
+    if standard:
+        jump = L.rho - sol.rho_star_left
+        mid_cs, mid_tc, mid_ht = 0.5 * (x_contact + x_shock), 0.5 * (x_tail + x_contact), 0.5 * (x_head + x_tail)
+        reach = 10.0 * h_left
+        features = {
+            "shock": (0.5 * (sol.rho_star_right + R.rho), mid_cs, min(hi, x_shock + reach), x_shock),
+            "contact": (0.5 * (sol.rho_star_left + sol.rho_star_right), mid_tc, mid_cs, x_contact),
+            "rarefaction_head": (L.rho - _RAREFACTION_LEVEL * jump, max(lo, x_head - reach), mid_ht, x_head),
+            "rarefaction_tail": (sol.rho_star_left + _RAREFACTION_LEVEL * jump, mid_ht, mid_tc, x_tail),
+        }
+        # The fan's 2% levels sit close to the plateaus, so glass noise matters there: a
+        # running mean over k particles (at least 16, about one h_L's worth) instead of bins.
+        k = max(_FAN_MIN_PARTICLES, int(round(len(xw) * h_left / (hi - lo))))
+        x_fan, rho_fan = detectors.running_mean(xw, run["rho"], k)
+        _, exact_fan = detectors.running_mean(xw, exact["rho"], k)
+        details["fan_running_mean_particles"] = k
+        for name, (level, a, b, target) in features.items():
+            fan = name.startswith("rarefaction")
+            xc, run_q, ref_q = (x_fan, rho_fan, exact_fan) if fan else (centres, rho_bin, exact_binned_rho)
+            got = _closest_falling_crossing(xc, run_q, level, a, b, target)
+            ref = _closest_falling_crossing(xc, ref_q, level, a, b, target)
+            measured[name] = got
+            key = "shock_pos_err" if name == "shock" else ("contact_pos_err" if name == "contact"
+                                                           else f"{name}_err")
+            metrics[key] = None if got is None or ref is None else (got - ref) / h_left
+        details["measured_positions"] = measured
+
+        # Star plateaus: middle half of [tail, contact] and [contact, shock].
+        plateaus = {"left": (x_tail, x_contact, sol.rho_star_left), "right": (x_contact, x_shock, sol.rho_star_right)}
+        worst = {"rho": None, "P": None, "v": None}
+        signed = {}
+        for side, (a, b, rho_star) in plateaus.items():
+            w = b - a
+            inner = (xw >= a + 0.25 * w) & (xw < b - 0.25 * w)
+            if not np.any(inner):
+                continue
+            for q, ref in (("rho", rho_star), ("P", sol.p_star), ("v", sol.u_star)):
+                err = float(np.mean(run[q][inner])) / ref - 1.0
+                signed[f"{q}_{side}"] = err
+                if worst[q] is None or abs(err) > abs(worst[q]):
+                    worst[q] = err
+        metrics["plateau_rho_err"], metrics["plateau_P_err"], metrics["plateau_v_err"] = \
+            worst["rho"], worst["P"], worst["v"]
+        details["plateau_errors"] = signed
+
+        near = np.abs(centres - x_contact) <= _BLIP_HALF_WIDTH * h_left
+        p_bins = bins["P"][0][near]
+        p_bins = p_bins[np.isfinite(p_bins)]
+        metrics["P_blip"] = float(np.max(np.abs(p_bins - sol.p_star)) / sol.p_star) if len(p_bins) else None
+
+        w4 = x_shock - x_contact
+        noise = detectors.velocity_noise(xw, p.vel[sel, :dim], (x_contact + 0.25 * w4, x_shock - 0.25 * w4),
+                                         sol.u_star, c=c_left)
+        metrics["v_noise"] = _finite_or_none(noise.value)
+        front = (xw >= mid_cs) & (xw < min(hi, x_shock + 10.0 * h_left))
+        if np.count_nonzero(front) >= 4:
+            width = detectors.shock_width(xw[front], run["rho"][front], h_left, rho_pre=R.rho,
+                                          rho_post=sol.rho_star_right)
+            metrics["shock_width"] = _finite_or_none(width.value)
+            details["shock_plateau_reached"] = width.details["plateau_reached"]
+        else:
+            metrics["shock_width"] = None
+    else:
+        details["note"] = (f"wave pattern {sol.left_wave.kind}|{sol.right_wave.kind}: the position, plateau and "
+                           "blip metrics are defined for a left rarefaction and a right shock (Sod)")
+    metrics["pairing_fraction"] = _pairing(p, scene, dim)
+
+    line_x = np.linspace(lo, hi, 2000)
+    line = tube.profile(line_x, t)
+    profile = {"x": xw, "run": run, "exact": exact, "centres": centres, "bins": bins, "norms": norms,
+               "exact_centre": exact_centre,
+               "line_x": line_x, "line": {"rho": line["rho"], "P": line["p"], "v": line["u"], "u": line["e"]},
+               "waves": waves, "measured": measured, "exact_positions": details["exact_positions"]}
+    return Score("sod", t, {k: _finite_or_none(v) for k, v in metrics.items()}, details, profile)
+
+
+# --------------------------------------------------------------------------- Sedov
+
+def sedov_solution(scene: dict):
+    """The scene's Sedov-Taylor solution (geometry index = the scene's dimension)."""
+    return sedov_analytic.sedov(float(scene["energy"]), float(scene["rho0"]), float(scene["gamma"]),
+                                int(scene["dim"]))
+
+
+def score_sedov(p: Particles, scene: dict, t: float) -> Score:
+    """Sedov metrics at elapsed time ``t`` > 0 (see the module docstring)."""
+    if not t > 0:
+        raise ValueError("the Sedov comparison needs an elapsed time > 0")
+    dim = int(scene["dim"])
+    gamma = float(scene["gamma"])
+    rho0 = float(scene["rho0"])
+    box = [float(b) for b in scene["box"]]
+    sol = sedov_solution(scene)
+    r_s = sol.shock_radius(t)
+    d = detectors.min_image(p.pos[:, :dim] - np.asarray(scene["centre"][:dim]), box)
+    r = np.sqrt(np.sum(d * d, axis=1))
+    half_box = 0.5 * min(box[:dim])
+    ambient = r > 1.5 * r_s
+    h0, h_source = _smoothing_length(p, ambient if np.any(ambient) else slice(None), rho0, dim)
+    dr = 0.5 * h0
+    r_max = min(half_box, _SEDOV_PROFILE_EXTENT * r_s + 4.0 * h0)
+    inside = r < r_max
+    r_in, rho_in = r[inside], p.rho[inside]
+    rho_exact = sol.profile(r_in, t)["rho"]
+
+    metrics: dict = {}
+    run_radius, run_peak = detectors.radial_shock_radius(r_in, rho_in, dr, rho0, r_max)
+    ref_radius, ref_peak = detectors.radial_shock_radius(r_in, rho_exact, dr, rho0, r_max)
+    metrics["shock_radius"] = run_radius
+    metrics["shock_radius_exact"] = r_s
+    ratio = run_radius / ref_radius if math.isfinite(run_radius) and ref_radius > 0 else math.nan
+    metrics["shock_radius_ratio"] = ratio
+    metrics["shock_radius_err"] = ratio - 1.0
+
+    nb = max(int(math.ceil(r_max / dr)), 2)
+    edges = np.arange(nb + 1) * dr
+    centres, count, mean, std = detectors.binned(r_in, rho_in, edges)
+    l1_sel = (count > 0) & (centres < _SEDOV_L1_EXTENT * r_s)
+    exact_centres = sol.profile(centres, t)["rho"]
+    metrics["L1_rho_radial"] = (float(np.mean(np.abs(mean[l1_sel] - exact_centres[l1_sel]))) / rho0
+                                if np.any(l1_sel) else None)
+    strong = (gamma + 1.0) / (gamma - 1.0)
+    metrics["peak_compression"] = run_peak / rho0
+    metrics["peak_compression_ratio"] = run_peak / rho0 / strong
+    metrics["peak_compression_err"] = run_peak / rho0 / strong - 1.0
+
+    details = {"h0": h0, "h0_from": h_source, "bin_width": dr, "r_max": r_max,
+               "shock_radius_exact_sampled": ref_radius, "strong_shock_compression": strong,
+               # The binned peak of the exact density at the same particles: the binning's share.
+               "peak_compression_exact_sampled": ref_peak / rho0,
+               "inject": scene.get("inject")}
+    if dim >= 2:
+        sph = detectors.sphericity(p.pos, p.rho, scene["centre"], box, dim, rho_ambient=rho0, dr=h0)
+        metrics["sphericity"] = sph.value
+        details["sphericity_radii"] = sph.details.get("radii")
+
+    kinetic = float(np.sum(0.5 * p.mass * np.sum(p.vel[:, :dim] ** 2, axis=1)))
+    thermal = float(np.sum(p.mass * p.u))
+    if "u0" in scene:
+        u0, u0_from = float(scene["u0"]), "scene u0"
+    elif np.any(r > 1.5 * r_s + 2.0 * h0):
+        u0, u0_from = float(np.median(p.u[r > 1.5 * r_s + 2.0 * h0])), "median u of unshocked gas"
+    else:
+        u0, u0_from = None, None
+    if u0 is not None:
+        ambient_thermal = float(np.sum(p.mass)) * u0
+        metrics["energy_err"] = (kinetic + thermal - ambient_thermal) / float(scene["energy"]) - 1.0
+    else:
+        metrics["energy_err"] = None
+    details.update(kinetic=kinetic, thermal=thermal, u0=u0, u0_from=u0_from)
+    metrics["pairing_fraction"] = _pairing(p, scene, dim)
+
+    line_r = np.linspace(0.0, r_max, 1500)
+    profile = {"r": r_in, "rho": rho_in, "rho_exact": rho_exact, "centres": centres, "mean": mean, "std": std,
+               "line_r": line_r, "line_rho": sol.profile(line_r, t)["rho"], "r_s": r_s,
+               "measured_radius": run_radius, "rho0": rho0, "pos": p.pos, "all_rho": p.rho,
+               "centre": scene["centre"], "h0": h0, "dim": dim}
+    return Score("sedov", t, {k: _finite_or_none(v) for k, v in metrics.items()}, details, profile)
+
+
+# ------------------------------------------------------------------------ dispatch
+
+def score_snapshot(snapshot, scene: dict) -> Score:
+    """All metrics of ``snapshot`` for ``scene`` (as returned by ``scene_for_snapshot``, with "elapsed")."""
+    p = particles(snapshot, scene)
+    bad = detectors.bad_fields(snapshot)
+    if not bad.passed:
+        # Physics metrics on NaN or negative fields would mislead; report the count alone.
+        return Score(scene["test"], scene["elapsed"], {"bad_particles": bad.value}, {"bad_fields": bad.details})
+    if not np.any(p.rho > 0):
+        raise UserError(f"{scene.get('snapshot', 'snapshot')}: rho: every density is 0; expected SPH "
+                        "densities (an IC before its density pass cannot be scored)")
+    t = float(scene["elapsed"])
+    result = score_sod(p, scene, t) if scene["test"] == "sod" else score_sedov(p, scene, t)
+    result.metrics["bad_particles"] = bad.value
+    for name in METRICS[scene["test"]]:
+        result.metrics.setdefault(name, None)
+    return result
+
+
+# -------------------------------------------------------------------------- bounds
+
+def default_preset(scene: dict) -> str:
+    """The scene's own preset if it has bounds, else ``<test>-<dim>d``."""
+    preset = scene.get("preset")
+    if preset in PRESET_BOUNDS:
+        return preset
+    return f"{scene['test']}-{scene['dim']}d"
+
+
+def bounds_for(scene: dict, preset: str | None = None, overrides: dict | None = None) -> tuple[str, dict]:
+    """(preset name, {metric: max |value|}): the preset's bounds with ``overrides`` on top."""
+    name = preset or default_preset(scene)
+    if preset is not None and preset not in PRESET_BOUNDS:
+        raise UserError(f"--preset: {preset!r} is not a known preset; expected one of {', '.join(PRESET_BOUNDS)}")
+    bounds = dict(PRESET_BOUNDS.get(name, {}))
+    bounds.update(overrides or {})
+    return name, bounds
+
+
+def judge(metrics: dict, bounds: dict) -> tuple[str, list]:
+    """Verdict "pass"/"fail" and the failures: |value| > max, or a bounded metric not measured.
+
+    Each failure is ``{"metric", "value", "max", "by"}`` with ``by`` = |value| - max
+    (None when the metric could not be measured). Bounds on metrics the scene does
+    not have are ignored.
+    """
+    failures = []
+    for name, limit in bounds.items():
+        if name not in metrics:
+            continue
+        value = metrics[name]
+        if value is None:
+            failures.append({"metric": name, "value": None, "max": limit, "by": None})
+        elif abs(value) > limit:
+            failures.append({"metric": name, "value": value, "max": limit, "by": abs(value) - limit})
+    return ("fail" if failures else "pass"), failures

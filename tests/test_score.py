@@ -1,0 +1,164 @@
+"""Scoring metrics on synthetic snapshots made from the exact solutions themselves."""
+import math
+
+import numpy as np
+import pytest
+
+from sphtest import scene as scenes, score
+from sphtest.analytic import sedov
+from sphtest.errors import UserError
+from sphtest.units import Units
+
+from synthetic_snapshots import sedov_scene, sedov_snapshot, sod_scene, sod_snapshot, sod_tube
+
+NX = 8000
+
+
+def _score(snap, scene):
+    return score.score_snapshot(snap, scenes.scene_for_snapshot(snap, scenes.validate_scene(scene), "snap"))
+
+
+@pytest.fixture(scope="module")
+def sod1d():
+    scene = sod_scene(NX)
+    t = 0.6 * scene["valid_until"]
+    return scene, t
+
+
+def test_sod_exact_particles_score_zero(sod1d):
+    scene, t = sod1d
+    result = _score(sod_snapshot(scene, t, NX), scene)
+    m = result.metrics
+    for q in ("rho", "P", "v", "u"):
+        assert m[f"L1_{q}"] < 1e-6          # float32 rounding only
+        assert m[f"L1_{q}_binned"] < 1e-3   # bins straddling the jumps
+    for name in ("shock_pos_err", "contact_pos_err", "rarefaction_head_err", "rarefaction_tail_err"):
+        assert abs(m[name]) < 0.05
+    for name in ("plateau_rho_err", "plateau_P_err", "plateau_v_err", "P_blip", "v_noise", "pairing_fraction"):
+        assert abs(m[name]) < 1e-5
+    assert m["shock_width"] < 1.0  # a step, resolved by bins h/2 wide
+    verdict, failures = score.judge(m, score.bounds_for(scene)[1])
+    assert verdict == "pass" and failures == []
+
+
+def test_sod_density_one_percent_high_gives_l1_of_one_percent_of_mean(sod1d):
+    scene, t = sod1d
+    result = _score(sod_snapshot(scene, t, NX, rho_factor=1.01), scene)
+    lo, hi = result.details["window"]
+    x = sod_snapshot(scene, t, NX).gas_pos()[:, 0]
+    ex = sod_tube(scene).profile(x[(x >= lo) & (x < hi)], t)
+    expected_rho = 0.01 * np.mean(ex["rho"]) / scene["left"]["rho"]
+    expected_p = 0.01 * np.mean(ex["p"]) / scene["left"]["P"]  # T kept, so P = rho k T scales too
+    assert result.metrics["L1_rho"] == pytest.approx(expected_rho, rel=0.01)
+    assert result.metrics["L1_P"] == pytest.approx(expected_p, rel=0.01)
+    assert result.metrics["plateau_rho_err"] == pytest.approx(0.01, rel=0.01)
+
+
+def test_sod_velocity_offset_is_normalised_by_left_sound_speed(sod1d):
+    scene, t = sod1d
+    c_left = math.sqrt(1.4 * scene["left"]["P"] / scene["left"]["rho"])
+    result = _score(sod_snapshot(scene, t, NX, dv=0.03 * c_left), scene)
+    assert result.metrics["L1_v"] == pytest.approx(0.03, rel=1e-3)
+    assert result.metrics["L1_rho"] < 1e-6
+
+
+def test_sod_shifted_solution_moves_every_wave_by_the_shift_in_h(sod1d):
+    scene, t = sod1d
+    h = 1.5 / NX
+    result = _score(sod_snapshot(scene, t, NX, shift=4 * h), scene)
+    assert result.details["h_left"] == pytest.approx(h, rel=1e-5)
+    for name in ("shock_pos_err", "contact_pos_err", "rarefaction_head_err", "rarefaction_tail_err"):
+        assert result.metrics[name] == pytest.approx(4.0, abs=0.5), name
+
+
+def test_sod_metrics_do_not_depend_on_the_unit_system():
+    a = sod_scene(NX, units=Units(0.02, 1.96e4))
+    b = sod_scene(NX, units=Units(6.0, 2.65e9))
+    t_a, t_b = 0.5 * a["valid_until"], 0.5 * b["valid_until"]
+    ma = _score(sod_snapshot(a, t_a, NX, rho_factor=1.02, noise=0.01, seed=3), a).metrics
+    mb = _score(sod_snapshot(b, t_b, NX, rho_factor=1.02, noise=0.01, seed=3), b).metrics
+    for name in ("L1_rho", "L1_P", "L1_u", "shock_pos_err", "plateau_P_err"):
+        assert ma[name] == pytest.approx(mb[name], rel=1e-3, abs=1e-3), name
+    assert ma["L1_rho"] > 0.005
+
+
+def test_sod_3d_tube_with_time_offset_scores_zero():
+    scene = sod_scene(400 * 4 * 4, dim=3, box=(1.0, 0.01, 0.01), t0=1.0)
+    t = 0.5 * scene["valid_until"]
+    snap = sod_snapshot(scene, t, 400, ny=4)
+    result = _score(snap, scene)
+    assert result.time == pytest.approx(t)
+    assert result.metrics["L1_rho"] < 1e-6
+    assert abs(result.metrics["shock_pos_err"]) < 0.05
+
+
+def test_sod_after_waves_meet_is_outside_validity():
+    scene = sod_scene(200)
+    snap = sod_snapshot(scene, 0.5 * scene["valid_until"], 200)
+    snap.time = 1.01 * scene["valid_until"]
+    with pytest.raises(score.OutsideValidity, match="after the tube's waves meet"):
+        _score(snap, scene)
+
+
+@pytest.fixture(scope="module")
+def blast():
+    n = 40
+    scene = sedov_scene(n ** 3)
+    t = 0.04
+    return scene, t, n
+
+
+def test_sedov_exact_blast_scores_ratio_one(blast):
+    scene, t, n = blast
+    m = _score(sedov_snapshot(scene, t, n), scene).metrics
+    r_s = sedov.sedov(1.0, 1.0, 5 / 3, 3).shock_radius(t)
+    assert m["shock_radius_exact"] == pytest.approx(r_s)
+    assert m["shock_radius_ratio"] == pytest.approx(1.0, abs=1e-6)
+    assert abs(m["shock_radius"] - r_s) < 1.0 / n  # within a lattice spacing
+    assert m["sphericity"] < 0.02
+    assert abs(m["energy_err"]) < 0.03             # lattice quadrature of the exact blast
+    assert 0.5 < m["peak_compression_ratio"] <= 1.0
+    assert m["L1_rho_radial"] < 0.1
+
+
+def test_sedov_slow_blast_ratio_matches_exact_radius_ratio(blast):
+    scene, t, n = blast
+    m = _score(sedov_snapshot(scene, t, n, t_profile=0.6 * t), scene).metrics
+    # r_s ~ t^(2/5): the run's blast is 0.6^0.4 as large as it should be.
+    assert m["shock_radius_ratio"] == pytest.approx(0.6 ** 0.4, rel=0.03)
+    assert m["shock_radius_err"] == pytest.approx(0.6 ** 0.4 - 1.0, abs=0.03)
+    verdict, failures = score.judge(m, score.bounds_for(scene)[1])
+    assert verdict == "fail" and "shock_radius_err" in [f["metric"] for f in failures]
+
+
+def test_sedov_energy_uses_ambient_from_unshocked_gas_without_u0():
+    n = 40
+    scene = sedov_scene(n ** 3, u0=None)
+    snap = sedov_snapshot(scene, 0.04, n)
+    m = _score(snap, scene).metrics
+    with_u0 = _score(sedov_snapshot(sedov_scene(n ** 3), 0.04, n), sedov_scene(n ** 3)).metrics
+    assert m["energy_err"] == pytest.approx(with_u0["energy_err"], abs=1e-3)
+
+
+def test_judge_reports_failure_size_and_unmeasured():
+    verdict, failures = score.judge({"a": -0.3, "b": 0.1, "c": None, "d": 5.0}, {"a": 0.2, "b": 0.2, "c": 1.0, "z": 1})
+    assert verdict == "fail"
+    by_name = {f["metric"]: f for f in failures}
+    assert set(by_name) == {"a", "c"}
+    assert by_name["a"]["by"] == pytest.approx(0.1)
+    assert by_name["c"]["by"] is None
+
+
+def test_bounds_overrides_and_unknown_preset():
+    scene = sod_scene(10, dim=3)
+    name, bounds = score.bounds_for(scene, overrides={"L1_rho": 0.001, "shock_width": 2.0})
+    assert name == "sod-3d"
+    assert bounds["L1_rho"] == 0.001 and bounds["L1_P"] == score.PRESET_BOUNDS["sod-3d"]["L1_P"]
+    with pytest.raises(UserError, match="not a known preset"):
+        score.bounds_for(scene, preset="sod-9d")
+
+
+@pytest.mark.parametrize("preset", sorted(score.PRESET_BOUNDS))
+def test_every_preset_bound_names_a_metric_of_its_test(preset):
+    test = preset.split("-")[0]
+    assert set(score.PRESET_BOUNDS[preset]) <= set(score.METRICS[test])
