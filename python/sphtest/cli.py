@@ -19,6 +19,7 @@ _COMMANDS = [
     "run",
     "analytic",
     "relax",
+    "compare",
 ]
 
 

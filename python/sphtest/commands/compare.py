@@ -1,0 +1,310 @@
+"""``sphtest compare``: score snapshots against the exact solution of their IC's scene."""
+from __future__ import annotations
+
+import functools
+import json
+import math
+import subprocess
+import time as wallclock
+from pathlib import Path
+
+import click
+import numpy as np
+
+from .. import __version__, scene as scenes, score, tipsy
+from ..atomic import write_text
+from ..errors import UserError
+
+KERNELS = {0: "M3 cubic spline", 1: "Wendland C2", 2: "Wendland C4", 3: "Wendland C6"}
+# Parameters worth carrying into a record (pkdgrav3 names; sphtest's own when set).
+_RECORDED_PARAMETERS = ("iKernelType", "nSmooth", "dConstAlpha", "dConstBeta", "dConstGamma", "dDelta", "nSteps",
+                        "dEtaCourant", "dEta", "bGasIsentropic", "dMeanMolWeight", "dKpcUnit", "dMsolUnit",
+                        "achInFile", "achOutName", "iSphDimension", "bSphCourantStep", "bSphAccelStep",
+                        "bSphRungLimiter", "bSphBalsara", "dSphConductivity")
+# pkdgrav3's .log has 14 columns: time z E T U Eth Lx Ly Lz Fx Fy Fz W seconds.
+_PKDGRAV_LOG_COLUMNS = 14
+
+
+def _parse_bound(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    try:
+        number = float(value)
+    except ValueError:
+        number = math.nan
+    if not sep or not name.strip() or not math.isfinite(number) or number < 0:
+        raise UserError(f"--max: {text!r} is not NAME=VALUE with a number >= 0; expected e.g. --max L1_rho=0.02")
+    return name.strip(), number
+
+
+def _json_safe(value):
+    """Plain JSON values: numpy scalars to Python, NaN/inf to None, tuples to lists."""
+    if isinstance(value, dict):
+        return {str(k): _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _json_safe(value.tolist())
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    if value is None or isinstance(value, str):
+        return value
+    try:
+        return int(value)  # pkdgrav3 enum symbols
+    except (TypeError, ValueError):
+        return str(value)
+
+
+@functools.lru_cache(maxsize=1)
+def _git_revision() -> str | None:
+    here = Path(__file__).resolve().parent
+    try:
+        out = subprocess.run(["git", "-C", str(here), "rev-parse", "--short=12", "HEAD"], capture_output=True,
+                             text=True, timeout=5, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None
+
+
+def _steps_wall_time(path: Path, until: float) -> float | None:
+    """Sum of ``wall_seconds`` over the ``.steps.jsonl`` records up to time ``until``."""
+    total, seen = 0.0, False
+    for line in path.read_text(encoding="utf-8", errors="replace").splitlines():
+        try:
+            rec = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        if isinstance(rec, dict) and "wall_seconds" in rec and rec.get("time", -math.inf) <= until * (1 + 1e-9) + 1e-12:
+            total += float(rec["wall_seconds"])
+            seen = True
+    return total if seen else None
+
+
+def _pkdgrav_log_wall_time(path: Path, until: float) -> tuple[bool, float | None]:
+    """(is a pkdgrav3 log, sum of its seconds column up to time ``until``)."""
+    is_pkdgrav, total = False, 0.0
+    for line in path.read_text(encoding="utf-8", errors="replace").splitlines():
+        cols = line.split()
+        if len(cols) != _PKDGRAV_LOG_COLUMNS or line.lstrip().startswith("#"):
+            continue
+        try:
+            values = [float(c) for c in cols]
+        except ValueError:
+            continue
+        is_pkdgrav = True
+        if values[0] <= until * (1 + 1e-9) + 1e-12:
+            total += values[-1]
+    return is_pkdgrav, (total if is_pkdgrav else None)
+
+
+def run_info(snapshot_path: Path, header_time: float) -> dict:
+    """Which code wrote the run and its wall time so far, from ``<run>.steps.jsonl`` / ``<run>.log``."""
+    run = scenes.run_name(snapshot_path)
+    folder = snapshot_path.parent
+    steps, log = folder / f"{run}.steps.jsonl", folder / f"{run}.log"
+    info = {"code": "unknown", "wall_seconds": None, "log": None}
+    if steps.is_file():
+        info.update(code="sphtest", log=str(steps), wall_seconds=_steps_wall_time(steps, header_time))
+    elif log.is_file():
+        is_pkdgrav, wall = _pkdgrav_log_wall_time(log, header_time)
+        text = log.read_text(encoding="utf-8", errors="replace")[:4096]
+        code = "sphtest" if "sphtest" in text else ("pkdgrav3" if is_pkdgrav else "unknown")
+        info.update(code=code, log=str(log), wall_seconds=wall)
+    return info
+
+
+def _find_par(snapshot_path: Path) -> Path | None:
+    run = scenes.run_name(snapshot_path)
+    named = snapshot_path.parent / f"{run}.par"
+    if named.is_file():
+        return named
+    from .. import params
+    for candidate in sorted(snapshot_path.parent.glob("*.par")):
+        try:
+            if params.load(candidate, strict=False).get("achOutName") == run:
+                return candidate
+        except UserError:
+            continue
+    return None
+
+
+def run_parameters(snapshot_path: Path) -> dict | None:
+    """Kernel, nSmooth, alpha, beta... from the run's ``.par`` beside the snapshot, if readable."""
+    par = _find_par(snapshot_path)
+    if par is None:
+        return None
+    try:
+        from .. import params
+        loaded = params.load(par, strict=False)
+    except (ImportError, UserError) as err:
+        return {"file": str(par), "error": str(err)}
+    # Effective kernel/nSmooth/alpha/beta (defaults included); "values" only what the file set.
+    explicit = loaded.explicit()
+    values = {n: explicit[n] for n in _RECORDED_PARAMETERS if n in explicit}
+    kernel = loaded.get("iKernelType")
+    return _json_safe({"file": str(par), "kernel": KERNELS.get(int(kernel), kernel) if kernel is not None else None,
+                       "nSmooth": loaded.get("nSmooth"), "alpha": loaded.get("dConstAlpha"),
+                       "beta": loaded.get("dConstBeta"), "values": values})
+
+
+def _format(value) -> str:
+    if value is None:
+        return "n/a"
+    if isinstance(value, float) and value == int(value) and abs(value) < 1e6:
+        return f"{int(value)}"
+    return f"{value:.4g}"
+
+
+def report_text(record: dict) -> str:
+    """The human-readable table of one record."""
+    sc = record["scene"]
+    lines = [f"{record['snapshot']}: {sc['test']} {sc['dim']}D, t = {record['time']:.6g} since t0, "
+             f"N = {record['n_particles']}, preset {record['preset']}, code {record['code']}"]
+    if sc["test"] == "sod" and record["details"].get("h_left"):
+        lines.append(f"  positions in units of h_L = {record['details']['h_left']:.4g} "
+                     f"(from {record['details']['h_left_from']}); window {record['details']['window']}")
+    lines.append(f"  {'metric':<24}{'value':>12}{'max |value|':>14}  status")
+    failed = {f["metric"]: f for f in record["failures"]}
+    for name, value in record["metrics"].items():
+        bound = record["bounds"].get(name)
+        status = "" if bound is None else ("FAIL" if name in failed else "ok")
+        lines.append(f"  {name:<24}{_format(value):>12}{_format(bound) if bound is not None else '':>14}  {status}")
+    if record["verdict"] == "pass":
+        lines.append("  verdict: PASS")
+    else:
+        lines.append("  verdict: FAIL")
+        for f in record["failures"]:
+            lines.append("    " + failure_line(f))
+    return "\n".join(lines)
+
+
+def failure_line(failure: dict) -> str:
+    """One line saying which metric failed and by how much."""
+    if failure["value"] is None:
+        return f"{failure['metric']}: could not be measured (bound {failure['max']:g})"
+    excess = failure["by"]
+    rel = f", {100 * excess / failure['max']:.0f}% over" if failure["max"] > 0 else ""
+    return (f"{failure['metric']} = {failure['value']:.4g}: |value| exceeds {failure['max']:g} "
+            f"by {excess:.3g}{rel}")
+
+
+def _figure_info(record: dict) -> dict:
+    params = record.get("parameters") or {}
+    return {"snapshot": Path(record["snapshot"]).name, "code": record["code"],
+            "scheme": "SPH (grad-h, Monaghan AV)" if record["code"] == "sphtest" else record["code"],
+            "kernel": params.get("kernel"), "nSmooth": params.get("nSmooth"), "alpha": params.get("alpha"),
+            "beta": params.get("beta"), "N": record["n_particles"], "time": record["time"],
+            "preset": record["preset"]}
+
+
+def compare_snapshot(path: Path, scene: dict, preset: str | None, overrides: dict) -> tuple[dict, object]:
+    """Score one snapshot: (JSON record, score.Score)."""
+    started = wallclock.perf_counter()
+    snap = tipsy.read(path)
+    here = scenes.scene_for_snapshot(snap, scene, path)
+    if here["elapsed"] <= 0:
+        raise score.OutsideValidity(f"{path}: at the scene's start time t0; nothing to compare yet")
+    known = score.METRICS[here["test"]]
+    for name in overrides:
+        if name not in known:
+            raise UserError(f"--max: {name!r} is not a metric of a {here['test']} scene; "
+                            f"expected one of {', '.join(known)}")
+    result = score.score_snapshot(snap, here)
+    preset_name, bounds = score.bounds_for(here, preset, overrides)
+    verdict, failures = score.judge(result.metrics, bounds)
+    run = run_info(path, snap.time)
+    record = _json_safe({
+        "snapshot": str(path),
+        "scene": {"test": here["test"], "dim": here["dim"], "gamma": here["gamma"], "preset": here.get("preset"),
+                  "sidecar": here.get("sidecar")},
+        "time": here["elapsed"], "header_time": snap.time, "n_particles": snap.n_gas,
+        "preset": preset_name, "metrics": result.metrics, "bounds": bounds, "verdict": verdict,
+        "failed": [f["metric"] for f in failures], "failures": failures,
+        "code": run["code"], "parameters": run_parameters(path),
+        "provenance": {"sphtest_version": __version__, "git_revision": _git_revision(),
+                       "n_particles": snap.n_gas, "run_wall_seconds": run["wall_seconds"], "run_log": run["log"],
+                       "compare_seconds": wallclock.perf_counter() - started},
+        "details": result.details,
+    })
+    return record, result
+
+
+@click.command("compare")
+@click.argument("snapshots", nargs=-1, required=True, type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.option("--ic", "sidecar", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+              help="The IC's sidecar <prefix>.json. Default: <run>.json beside each snapshot (run = the name "
+                   "before .NNNNN), else the only sphtest sidecar in its folder.")
+@click.option("--json", "json_out", metavar="FILE|-", default=None,
+              help="Write one JSON record per snapshot (a list) to FILE, or to stdout with '-' (the table "
+                   "then goes to stderr).")
+@click.option("--max", "maxima", multiple=True, metavar="NAME=VALUE",
+              help="Bound |metric| <= VALUE, over the preset's own bound or as a new one. Repeatable.")
+@click.option("--plot", "plot_dir", type=click.Path(file_okay=False, path_type=Path), default=None, metavar="DIR",
+              help="Write figures into DIR: one per snapshot, plus metrics against time for several.")
+@click.option("--preset", default=None,
+              help=f"Bounds preset: {', '.join(score.PRESET_BOUNDS)}. Default: the sidecar's preset, "
+                   "else <test>-<dim>d.")
+@click.option("--quiet", is_flag=True, help="Print only failures (no tables).")
+def command(snapshots, sidecar, json_out, maxima, plot_dir, preset, quiet):
+    """Score SNAPSHOT... (Tipsy, from sphtest or another code such as pkdgrav3) against the exact
+    solution of their scene: Sod (exact Riemann solution in the tube's valid window) or Sedov
+    (Sedov-Taylor blast). Time = header time - the scene's t0 (code units); temperatures (K) are
+    turned into u and P with the sidecar's units, gamma and mean molecular weight.
+
+    Prints a table of metrics and bounds per snapshot. Exit status 0 when every bounded metric
+    is within its bound, 1 when one is not (the report names it and by how much), 2 on bad input.
+    Snapshots at t0 or after the Sod tube's waves meet are skipped with a note.
+    """
+    overrides = dict(_parse_bound(text) for text in maxima)
+    if preset is not None and preset not in score.PRESET_BOUNDS:
+        raise UserError(f"--preset: {preset!r} is not a known preset; expected one of {', '.join(score.PRESET_BOUNDS)}")
+    to_stderr = json_out == "-"
+    fixed_scene = scenes.load_scene(sidecar) if sidecar else None
+    loaded: dict = {}
+    records, results = [], []
+    for path in snapshots:
+        if fixed_scene is not None:
+            scene = fixed_scene
+        else:
+            found = scenes.find_sidecar(path)
+            if found not in loaded:
+                loaded[found] = scenes.load_scene(found)
+            scene = loaded[found]
+        try:
+            record, result = compare_snapshot(path, scene, preset, overrides)
+        except score.OutsideValidity as err:
+            click.echo(f"sphtest compare: skipped {err}", err=True)
+            continue
+        records.append(record)
+        results.append(result)
+        if not quiet:
+            click.echo(report_text(record) + "\n", err=to_stderr)
+        elif record["verdict"] == "fail":
+            for failure in record["failures"]:
+                click.echo(f"{path}: FAIL {failure_line(failure)}", err=to_stderr)
+    if not records:
+        raise UserError(f"{snapshots[0]}: no snapshot could be compared (all at t0 or outside the exact "
+                        "solution's validity); expected snapshots taken after t0")
+    if json_out is not None:
+        text = json.dumps(records, indent=1) + "\n"
+        if json_out == "-":
+            click.echo(text, nl=False)
+        else:
+            write_text(json_out, text)
+    if plot_dir is not None:
+        from .. import plots
+        for record, result in zip(records, results):
+            if result.profile:  # a snapshot with bad fields has no profile to draw
+                plots.snapshot_figure(result, plot_dir / f"{Path(record['snapshot']).name}.png",
+                                      _figure_info(record), record["verdict"])
+        if len(records) > 1:
+            run = scenes.run_name(records[0]["snapshot"])
+            plots.time_series_figure(records, plot_dir / f"{run}.metrics.png")
+    failed = [r for r in records if r["verdict"] == "fail"]
+    if failed:
+        if not quiet:
+            click.echo(f"sphtest compare: {len(failed)} of {len(records)} snapshots failed", err=True)
+        click.get_current_context().exit(1)
