@@ -167,5 +167,5 @@ def time_series_figure(records: list, path, names=None) -> None:
         ax.tick_params(labelsize=7)
         if k >= len(names) - cols:
             ax.set_xlabel("t (code)", fontsize=8)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.05, right=0.98, bottom=0.08, top=0.95, hspace=0.5, wspace=0.3)
     _save(fig, path)

@@ -11,7 +11,9 @@ interface has not reached, and |x - x0| < Lx/4 as in the thesis):
   ``rarefaction_tail_err``: measured minus exact position **in units of h_L**, the
   left smoothing length (Tipsy hsmooth = fBall/2, median over the undisturbed left
   gas; the left interparticle spacing (m/rho_L)^(1/dim) when the snapshot has no
-  hsmooth). A position is where the binned density crosses a level: the shock the
+  hsmooth) -- except ``shock_pos_err`` (and ``shock_width``), in units of **h_R**,
+  the same for the unshocked gas ahead of the shock, which sets the resolution
+  there (with equal masses h_R = 2 h_L in 3D, 8 h_L in 1D). A position is where the binned density crosses a level: the shock the
   midpoint of rho*_R and rho_R, the contact the midpoint of rho*_L and rho*_R, the
   rarefaction head and tail 2% of the fan's jump below rho_L and above rho*_L
   (on a running mean over >= 16 particles instead of bins).
@@ -22,7 +24,7 @@ interface has not reached, and |x - x0| < Lx/4 as in the thesis):
   mean over the middle half of the two star plateaus (the larger of the two, signed).
 - ``P_blip``: max |P_bin - P*| / P* within 3 h_L of the contact.
 - ``v_noise``, ``shock_width``, ``pairing_fraction``: the detectors of
-  :mod:`sphtest.detectors` (post-shock velocity scatter over c_L, shock width in h_L,
+  :mod:`sphtest.detectors` (post-shock velocity scatter over c_L, shock width in h_R,
   fraction of particles in pairs).
 
 Sedov (``score_sedov``), radii from the blast centre (minimum image):
@@ -284,7 +286,8 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
     _, _, exact_binned_rho, _ = detectors.binned(xw, exact["rho"], edges)
     rho_bin = bins["rho"][0]
 
-    details = {"window": [lo, hi], "h_left": h_left, "h_left_from": h_source, "length_unit": "h_left",
+    details = {"window": [lo, hi], "h_left": h_left, "h_left_from": h_source,
+               "length_units": {"shock_pos_err": "h_right", "shock_width": "h_right", "other positions": "h_left"},
                "n_window": int(np.count_nonzero(sel)), "bin_width": (hi - lo) / nb,
                "exact_positions": {"rarefaction_head": x_head, "rarefaction_tail": x_tail,
                                    "contact": x_contact, "shock": x_shock},
@@ -294,7 +297,12 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
     if standard:
         jump = L.rho - sol.rho_star_left
         mid_cs, mid_tc, mid_ht = 0.5 * (x_contact + x_shock), 0.5 * (x_tail + x_contact), 0.5 * (x_head + x_tail)
-        reach = 10.0 * h_left
+        # Search 10 smoothing lengths around a feature; ahead of the shock h can be far
+        # larger than h_L (in 1D, 8 times at equal masses).
+        ahead = sel & (x > x_shock)
+        h_right, _ = _smoothing_length(p, ahead if np.any(ahead) else sel, R.rho, dim)
+        reach = 10.0 * max(h_left, h_right)
+        details["h_right"] = h_right
         features = {
             "shock": (0.5 * (sol.rho_star_right + R.rho), mid_cs, min(hi, x_shock + reach), x_shock),
             "contact": (0.5 * (sol.rho_star_left + sol.rho_star_right), mid_tc, mid_cs, x_contact),
@@ -315,7 +323,8 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
             measured[name] = got
             key = "shock_pos_err" if name == "shock" else ("contact_pos_err" if name == "contact"
                                                            else f"{name}_err")
-            metrics[key] = None if got is None or ref is None else (got - ref) / h_left
+            scale = h_right if name == "shock" else h_left
+            metrics[key] = None if got is None or ref is None else (got - ref) / scale
         details["measured_positions"] = measured
 
         # Star plateaus: middle half of [tail, contact] and [contact, shock].
@@ -345,9 +354,9 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
         noise = detectors.velocity_noise(xw, p.vel[sel, :dim], (x_contact + 0.25 * w4, x_shock - 0.25 * w4),
                                          sol.u_star, c=c_left)
         metrics["v_noise"] = _finite_or_none(noise.value)
-        front = (xw >= mid_cs) & (xw < min(hi, x_shock + 10.0 * h_left))
+        front = (xw >= mid_cs) & (xw < min(hi, x_shock + reach))
         if np.count_nonzero(front) >= 4:
-            width = detectors.shock_width(xw[front], run["rho"][front], h_left, rho_pre=R.rho,
+            width = detectors.shock_width(xw[front], run["rho"][front], h_right, rho_pre=R.rho,
                                           rho_post=sol.rho_star_right)
             metrics["shock_width"] = _finite_or_none(width.value)
             details["shock_plateau_reached"] = width.details["plateau_reached"]

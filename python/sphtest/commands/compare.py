@@ -164,8 +164,10 @@ def report_text(record: dict) -> str:
     lines = [f"{record['snapshot']}: {sc['test']} {sc['dim']}D, t = {record['time']:.6g} since t0, "
              f"N = {record['n_particles']}, preset {record['preset']}, code {record['code']}"]
     if sc["test"] == "sod" and record["details"].get("h_left"):
-        lines.append(f"  positions in units of h_L = {record['details']['h_left']:.4g} "
-                     f"(from {record['details']['h_left_from']}); window {record['details']['window']}")
+        d = record["details"]
+        h_right = f", shock in h_R = {d['h_right']:.4g}" if d.get("h_right") else ""
+        lines.append(f"  positions in units of h_L = {d['h_left']:.4g} (from {d['h_left_from']}){h_right}; "
+                     f"window {d['window']}")
     lines.append(f"  {'metric':<24}{'value':>12}{'max |value|':>14}  status")
     failed = {f["metric"]: f for f in record["failures"]}
     for name, value in record["metrics"].items():
