@@ -81,6 +81,11 @@ void CellList::build(const Vec3Array& pos, int dim_, const double* box_, double 
   for (int64_t i = 0; i < n; ++i) index[fill[cell_of[i]]++] = i;
 }
 
+void CellList::set_hmax(const ScalarArray& fball) {
+  hmax.assign(ncells(), 0.0);
+  for (int64_t i = 0; i < (int64_t)cell_of.size(); ++i) hmax[cell_of[i]] = std::max(hmax[cell_of[i]], fball[i]);
+}
+
 void CellList::cells_near(const int* c, double radius, std::vector<Near>& out) const {
   int lo[3], hi[3];
   bool full[3];

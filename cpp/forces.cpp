@@ -33,7 +33,7 @@ ForceResult compute_forces(Particles& p, const CellList& cells, const Kernel& K,
       double max_signal = (1.0 + 0.6 * cfg.alpha) * a.c;
       int nb_rung = 0;
       int64_t count = 0;
-      for_each_neighbour(cells, p.pos, i, std::max(Hi, max_fball), scratch,
+      for_each_neighbour<true>(cells, p.pos, i, Hi, scratch,
                          [&](int64_t j, const double* d, double r2) {
                            if (j == i) return;
                            const double Hj = p.fball[j];
@@ -48,7 +48,7 @@ ForceResult compute_forces(Particles& p, const CellList& cells, const Kernel& K,
                            max_signal = std::max(max_signal, pr.signal);
                            nb_rung = std::max(nb_rung, (int)p.rung[j]);
                            ++count;
-                         });
+                         }, max_fball);
       p.acc(i, 0) = ax; p.acc(i, 1) = ay; p.acc(i, 2) = az;
       p.dent[i] = eos.dent_from_du(du, p.rho[i]);
       const double half = 0.5 * Hi;  // pkdgrav3 uses fBall/2 in both criteria

@@ -18,17 +18,21 @@ struct NeighbourScratch {
   std::vector<CellList::Near> cells;
 };
 
-template <typename Fn>
+// With scatter = true the search is for pairs with r < max(radius, H_j): a cell
+// is skipped only when out of reach of both radius and its own largest H_j
+// (CellList::hmax), so `reach` (the largest H_j anywhere) costs little.
+template <bool scatter = false, typename Fn>
 inline void for_each_neighbour(const CellList& cells, const Vec3Array& pos, int64_t i, double radius,
-                               NeighbourScratch& scratch, Fn&& fn) {
+                               NeighbourScratch& scratch, Fn&& fn, double reach = 0.0) {
+  const double search = scatter ? std::max(radius, reach) : radius;
   int c[3];
   cells.coords_of(&pos(i, 0), c);
   int key[6] = {c[0], c[1], c[2], 0, 0, 0};
-  for (int k = 0; k < cells.dim; ++k) key[3 + k] = (int)std::ceil(radius / cells.width[k]);
+  for (int k = 0; k < cells.dim; ++k) key[3 + k] = (int)std::ceil(search / cells.width[k]);
   bool same = scratch.owner == &cells;
   for (int k = 0; k < 6 && same; ++k) same = key[k] == scratch.key[k];
   if (!same) {
-    cells.cells_near(c, radius, scratch.cells);
+    cells.cells_near(c, search, scratch.cells);
     for (int k = 0; k < 6; ++k) scratch.key[k] = key[k];
     scratch.owner = &cells;
   }
@@ -43,7 +47,12 @@ inline void for_each_neighbour(const CellList& cells, const Vec3Array& pos, int6
       const double g = xi[k] < nc.lo[k] ? nc.lo[k] - xi[k] : (xi[k] > nc.hi[k] ? xi[k] - nc.hi[k] : 0.0);
       gap2 += g * g;
     }
-    if (gap2 >= r2max) continue;
+    if (scatter) {
+      const double cell_reach = std::max(radius, cells.hmax[nc.cell]);
+      if (gap2 >= cell_reach * cell_reach) continue;
+    } else if (gap2 >= r2max) {
+      continue;
+    }
     const int64_t end = cells.start[nc.cell + 1];
     for (int64_t s = cells.start[nc.cell]; s < end; ++s) {
       const int64_t j = cells.index[s];
@@ -56,7 +65,7 @@ inline void for_each_neighbour(const CellList& cells, const Vec3Array& pos, int6
         d[k] = dx;
       }
       const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-      if (r2 < r2max) fn(j, d, r2);
+      if (scatter || r2 < r2max) fn(j, d, r2);
     }
   }
 }

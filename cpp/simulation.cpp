@@ -73,7 +73,15 @@ Simulation::Simulation(const Vec3Array& pos, const Vec3Array& vel, const ScalarA
 
 double Simulation::max_fball() const { return p_.fball.maxCoeff(); }
 
-void Simulation::rebuild_cells() { cells_.build(p_.pos, cfg_.dim, cfg_.box, max_fball()); }
+// Cells as wide as a typical support (the median fBall): particles with larger
+// supports walk more cells, and scatter searches skip cells by their largest H.
+void Simulation::rebuild_cells() {
+  std::vector<double> h(p_.fball.data(), p_.fball.data() + p_.size());
+  auto mid = h.begin() + h.size() / 2;
+  std::nth_element(h.begin(), mid, h.end());
+  cells_.build(p_.pos, cfg_.dim, cfg_.box, *mid);
+  cells_.set_hmax(p_.fball);
+}
 
 void Simulation::sort_by_cell() {
   rebuild_cells();
@@ -108,6 +116,7 @@ void Simulation::density_pass(const char* when) {
   phase_ = when;
   rebuild_cells();
   DensityResult res = sph::compute_density(p_, cells_, kernel_, cfg_, eos_);
+  cells_.set_hmax(p_.fball);  // supports changed: scatter searches must see the new ones
   density_interactions += res.interactions;
   if (res.failed >= 0) fault(res.failed, res.failure);
   for (int64_t i = 0; i < p_.size(); ++i) {
@@ -269,13 +278,13 @@ StepStats Simulation::step(double dDelta) {
         for (int64_t i = 0; i < n; ++i) {
           if (!p_.active[i]) continue;
           const double Hi = p_.fball[i];
-          for_each_neighbour(cells_, p_.pos, i, std::max(Hi, hmax), scratch, [&](int64_t j, const double*, double r2) {
+          for_each_neighbour<true>(cells_, p_.pos, i, Hi, scratch, [&](int64_t j, const double*, double r2) {
             const double Hj = p_.fball[j];
             if (r2 < Hi * Hi || r2 < Hj * Hj) {
 #pragma omp atomic write
               p_.needs_density[j] = 1;
             }
-          });
+          }, hmax);
         }
       }
     }
