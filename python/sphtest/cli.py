@@ -16,6 +16,7 @@ from .errors import UserError
 # Verbs in the order ``sphtest --help`` lists them.
 _COMMANDS = [
     "check",
+    "ic",
     "run",
     "analytic",
     "relax",
@@ -52,4 +53,3 @@ def main(argv=None):
 
 if __name__ == "__main__":
     main()
-    "ic",
