@@ -14,6 +14,7 @@ void Particles::resize(int64_t n) {
   iorder.resize(n);
   for (int64_t i = 0; i < n; ++i) iorder[i] = i;
   active.assign(n, 1); needs_density.assign(n, 1); too_large.assign(n, 0);
+  gather.assign(n, {});
 }
 
 template <typename A>
@@ -39,6 +40,9 @@ void Particles::permute(const std::vector<int64_t>& perm) {
   permute_rows(rung, perm);
   permute_rows(iorder, perm);
   permute_vec(active, perm); permute_vec(needs_density, perm); permute_vec(too_large, perm);
+  for (auto& list : gather) list.clear();  // indices refer to the old order
+  scatter.clear();
+  scatter_start.assign(perm.size() + 1, 0);
 }
 
 void CellList::coords_of(const double* x, int* c) const {
@@ -87,35 +91,37 @@ void CellList::set_hmax(const ScalarArray& fball) {
 }
 
 void CellList::cells_near(const int* c, double radius, std::vector<Near>& out) const {
-  int lo[3], hi[3];
+  // Per axis: the wrapped cell index, the periodic shift and the shifted extent
+  // of every cell in range; the cells are their combinations.
+  struct Axis { int idx; double shift, lo; };
+  thread_local std::vector<Axis> axes[3];
   bool full[3];
   for (int k = 0; k < 3; ++k) {
+    const int n = ncell[k];
     const int reach = k < dim ? (int)std::ceil(radius / width[k]) : 0;
-    full[k] = k < dim && 2 * reach + 1 >= ncell[k];
-    if (full[k] || k >= dim) {  // every cell along this axis, once
-      lo[k] = 0; hi[k] = ncell[k] - 1;
-    } else {
-      lo[k] = c[k] - reach; hi[k] = c[k] + reach;
+    full[k] = k < dim && 2 * reach + 1 >= n;
+    axes[k].clear();
+    const int lo = (full[k] || k >= dim) ? 0 : c[k] - reach;
+    const int hi = (full[k] || k >= dim) ? n - 1 : c[k] + reach;
+    for (int v = lo; v <= hi; ++v) {
+      int idx = v, wraps = 0;
+      while (idx < 0) { idx += n; --wraps; }
+      while (idx >= n) { idx -= n; ++wraps; }
+      // v = idx + wraps * n: the particles of cell idx seen from cell c sit wraps boxes away.
+      const double shift = full[k] ? 0.0 : wraps * box[k];
+      axes[k].push_back({idx, shift, -0.5 * box[k] + idx * width[k] + shift});
     }
   }
   out.clear();
   Near nc;
   for (int k = 0; k < 3; ++k) nc.per_pair[k] = full[k];
-  int idx[3];
-  for (int z = lo[2]; z <= hi[2]; ++z) {
-    for (int y = lo[1]; y <= hi[1]; ++y) {
-      for (int x = lo[0]; x <= hi[0]; ++x) {
-        const int v[3] = {x, y, z};
-        for (int k = 0; k < 3; ++k) {
-          const int n = ncell[k];
-          idx[k] = ((v[k] % n) + n) % n;
-          // v = idx + wraps * n: the particles of cell idx seen from cell c sit wraps boxes away.
-          const int wraps = (v[k] - idx[k]) / n;
-          nc.shift[k] = full[k] ? 0.0 : wraps * box[k];
-          nc.lo[k] = -0.5 * box[k] + idx[k] * width[k] + nc.shift[k];
-          nc.hi[k] = nc.lo[k] + width[k];
-        }
-        nc.cell = cell_index(idx[0], idx[1], idx[2]);
+  for (const Axis& az : axes[2]) {
+    for (const Axis& ay : axes[1]) {
+      for (const Axis& ax : axes[0]) {
+        nc.cell = cell_index(ax.idx, ay.idx, az.idx);
+        nc.shift[0] = ax.shift; nc.shift[1] = ay.shift; nc.shift[2] = az.shift;
+        nc.lo[0] = ax.lo; nc.lo[1] = ay.lo; nc.lo[2] = az.lo;
+        nc.hi[0] = ax.lo + width[0]; nc.hi[1] = ay.lo + width[1]; nc.hi[2] = az.lo + width[2];
         out.push_back(nc);
       }
     }

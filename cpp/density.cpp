@@ -144,6 +144,10 @@ DensityResult compute_density(Particles& p, const CellList& cells, const Kernel&
         }
       }
       interactions += count;
+      std::vector<uint32_t>& list = p.gather[i];
+      list.clear();
+      for (const Candidate& c : cand)
+        if (c.r < H) list.push_back((uint32_t)c.j);
       double omega = too_large ? 1.0 : 1.0 + H / (dim * rho) * drho;
       p.rho[i] = rho;
       p.omega[i] = omega;

@@ -1,5 +1,9 @@
 #include "forces.hpp"
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -15,15 +19,50 @@ static inline ParticleView view_of(const Particles& p, int64_t i) {
           p.pressure[i],  p.sound[i], p.u[i], p.balsara[i]};
 }
 
+void build_scatter(Particles& p, const Config& cfg) {
+  const int64_t n = p.size();
+  std::vector<std::vector<std::pair<uint32_t, uint32_t>>> found;
+#pragma omp parallel if (n > PARALLEL_MIN)
+  {
+#ifdef _OPENMP
+    const int nt = omp_get_num_threads(), t = omp_get_thread_num();
+#else
+    const int nt = 1, t = 0;
+#endif
+#pragma omp single
+    found.resize(nt);
+    std::vector<std::pair<uint32_t, uint32_t>>& mine = found[t];
+#pragma omp for schedule(dynamic, 256)
+    for (int64_t j = 0; j < n; ++j) {
+      if (!p.needs_density[j]) continue;
+      for (uint32_t i : p.gather[j]) {
+        if (i == j || !p.active[i]) continue;
+        double d[3];
+        separation(&p.pos(i, 0), &p.pos(j, 0), cfg.box, cfg.dim, d);
+        const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        if (r >= p.fball[i]) mine.push_back({i, (uint32_t)j});  // j sees i, i does not see j
+      }
+    }
+  }
+  std::vector<std::pair<uint32_t, uint32_t>> all;
+  for (auto& f : found) all.insert(all.end(), f.begin(), f.end());
+  std::sort(all.begin(), all.end());  // deterministic whatever the thread count
+  p.scatter_start.assign(n + 1, 0);
+  for (const auto& e : all) p.scatter_start[e.first + 1]++;
+  for (int64_t i = 0; i < n; ++i) p.scatter_start[i + 1] += p.scatter_start[i];
+  p.scatter.resize(all.size());
+  for (size_t k = 0; k < all.size(); ++k) p.scatter[k] = all[k].second;
+}
+
 ForceResult compute_forces(Particles& p, const CellList& cells, const Kernel& K, const Config& cfg,
                            const IdealGas& eos, double max_fball, std::vector<int>& max_nb_rung) {
   const int64_t n = p.size();
   const PairSettings s{cfg.alpha, cfg.beta, cfg.conductivity, cfg.balsara, cfg.isentropic};
   max_nb_rung.assign(n, 0);
   int64_t interactions = 0, updates = 0;
+  build_scatter(p, cfg);
 #pragma omp parallel reduction(+ : interactions, updates) if (n > PARALLEL_MIN)
   {
-    NeighbourScratch scratch;
 #pragma omp for schedule(dynamic, 64)
     for (int64_t i = 0; i < n; ++i) {
       if (!p.active[i]) continue;
@@ -33,22 +72,23 @@ ForceResult compute_forces(Particles& p, const CellList& cells, const Kernel& K,
       double max_signal = (1.0 + 0.6 * cfg.alpha) * a.c;
       int nb_rung = 0;
       int64_t count = 0;
-      for_each_neighbour<true>(cells, p.pos, i, Hi, scratch,
-                         [&](int64_t j, const double* d, double r2) {
-                           if (j == i) return;
-                           const double Hj = p.fball[j];
-                           if (r2 >= Hi * Hi && r2 >= Hj * Hj) return;
-                           const double r = std::sqrt(r2);
-                           if (r == 0.0) return;  // coincident particles exert no pair force
-                           const PairResult pr = interact(K, a, view_of(p, j), d, r, s);
-                           ax += pr.acc_coef * d[0];
-                           ay += pr.acc_coef * d[1];
-                           az += pr.acc_coef * d[2];
-                           du += pr.du;
-                           max_signal = std::max(max_signal, pr.signal);
-                           nb_rung = std::max(nb_rung, (int)p.rung[j]);
-                           ++count;
-                         }, max_fball);
+      auto pair = [&](int64_t j) {
+        double d[3];
+        separation(&p.pos(i, 0), &p.pos(j, 0), cfg.box, cfg.dim, d);
+        const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        if (r == 0.0) return;  // coincident particles exert no pair force
+        const PairResult pr = interact(K, a, view_of(p, j), d, r, s);
+        ax += pr.acc_coef * d[0];
+        ay += pr.acc_coef * d[1];
+        az += pr.acc_coef * d[2];
+        du += pr.du;
+        max_signal = std::max(max_signal, pr.signal);
+        nb_rung = std::max(nb_rung, (int)p.rung[j]);
+        ++count;
+      };
+      for (uint32_t j : p.gather[i])
+        if (j != i) pair(j);
+      for (int64_t k = p.scatter_start[i]; k < p.scatter_start[i + 1]; ++k) pair(p.scatter[k]);
       p.acc(i, 0) = ax; p.acc(i, 1) = ay; p.acc(i, 2) = az;
       p.dent[i] = eos.dent_from_du(du, p.rho[i]);
       const double half = 0.5 * Hi;  // pkdgrav3 uses fBall/2 in both criteria

@@ -16,6 +16,9 @@ struct ForceResult {
   int64_t updates = 0;       // active particles whose force was computed
 };
 
+// Builds Particles::scatter for the active particles from the gather lists.
+void build_scatter(Particles& p, const Config& cfg);
+
 // Fills acc, dent, dt_courant, dt_accel of active particles; max_nb_rung gets
 // the largest rung among each active particle's neighbours (for the limiter).
 ForceResult compute_forces(Particles& p, const CellList& cells, const Kernel& K, const Config& cfg,

@@ -24,6 +24,12 @@ struct Particles {
   IntArray rung;
   IndexArray iorder;         // index of each particle in the input
   std::vector<uint8_t> active, needs_density, too_large;
+  // Neighbour lists of the current substep: gather[i] = every j with r_ij < H_i
+  // (self included), filled by the density pass; scatter holds, for active i,
+  // the j with H_i <= r_ij < H_j (CSR, sorted by j). Invalid after a re-sort.
+  std::vector<std::vector<uint32_t>> gather;
+  std::vector<int64_t> scatter_start;
+  std::vector<uint32_t> scatter;
 
   int64_t size() const { return mass.size(); }
   void resize(int64_t n);

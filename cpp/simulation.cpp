@@ -41,6 +41,7 @@ Simulation::Simulation(const Vec3Array& pos, const Vec3Array& vel, const ScalarA
     if (!(cfg.box[k] > 0)) throw std::invalid_argument("box lengths must be positive");
   const int64_t n = mass.size();
   if (n == 0) throw std::invalid_argument("no particles");
+  if (n >= (int64_t(1) << 32)) throw std::invalid_argument("more than 2^32 - 1 particles");
   if (pos.rows() != n || vel.rows() != n || u.size() != n)
     throw std::invalid_argument("pos, vel, mass and u must have the same length");
 #ifdef _OPENMP
