@@ -1,0 +1,249 @@
+"""sphtest against PySPH on the same Sod ICs, timed and scored in the same run.
+
+    PYTHONPATH=python python benchmarks/peers.py [--quick] [--python /tmp/pysph-venv/bin/python]
+
+PySPH lives in its own venv (``python -m venv /tmp/pysph-venv &&
+/tmp/pysph-venv/bin/pip install pysph numpy``; or ``SPHTEST_PYSPH_PYTHON``); when
+it is missing or does not import, this says why and skips.
+
+Both codes get the same particles (positions, masses, u, and h = sphtest's
+fBall/2 from the IC's density pass), the cubic spline, the same neighbour number
+(PySPH's kernel_factor from nSmooth), the same viscosity (alpha, beta: the
+thesis's 1.5 and 3), the same Courant number and final time, a periodic box,
+one thread each. Both final states become Tipsy snapshots (temp from u with the
+scene's units, hsmooth = h) scored by ``sphtest compare``'s own function.
+Writes benchmarks/results/peers.json (and .md).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+for p in (str(HERE), str(ROOT / "python")):
+    if p not in sys.path:
+        sys.path.insert(0, p)
+
+import engine_throughput as et  # noqa: E402
+import scenes  # noqa: E402
+from sphtest import tipsy  # noqa: E402
+from sphtest.units import Units  # noqa: E402
+
+DEFAULT_PYTHON = os.environ.get("SPHTEST_PYSPH_PYTHON", "/tmp/pysph-venv/bin/python")
+INSTALL_HINT = "python -m venv /tmp/pysph-venv && /tmp/pysph-venv/bin/pip install pysph numpy"
+RESULTS = HERE / "results"
+SCORED = ("L1_rho", "L1_P", "L1_v", "shock_pos_err", "contact_pos_err", "plateau_rho_err")
+
+
+def pysph_status(python: str | None = None) -> dict:
+    """Whether PySPH imports in ``python``: {available, python, version | reason}."""
+    python = python or DEFAULT_PYTHON
+    if not Path(python).exists():
+        return {"available": False, "python": python,
+                "reason": f"{python}: not found; expected a venv with PySPH ({INSTALL_HINT})"}
+    try:
+        proc = subprocess.run([python, "-c", "import pysph, pysph.sph.scheme; print(pysph.__version__)"],
+                              capture_output=True, text=True, timeout=300)
+    except (OSError, subprocess.SubprocessError) as err:
+        return {"available": False, "python": python, "reason": f"{python}: {err}"}
+    if proc.returncode != 0:
+        last = (proc.stderr.strip().splitlines() or [f"exit {proc.returncode}"])[-1]
+        return {"available": False, "python": python, "reason": f"{python}: import pysph failed: {last}"}
+    return {"available": True, "python": python, "version": proc.stdout.strip()}
+
+
+def kernel_factor(n_smooth: float, dim: int) -> float:
+    """PySPH's h / (m/rho)^(1/dim) giving sphtest's nSmooth with the cubic spline (support 2h both).
+
+    sphtest: V_dim(fBall) n = nSmooth with fBall = 2h; so h n^(1/dim) = (nSmooth / V_dim(1))^(1/dim) / 2.
+    """
+    unit_volume = {1: 2.0, 2: math.pi, 3: 4.0 * math.pi / 3.0}[dim]
+    return 0.5 * (n_smooth / unit_volume) ** (1.0 / dim)
+
+
+def pysph_input(scene: scenes.Scene, t_end: float) -> dict:
+    """The arrays PySPH's side reads (see pysph_sod.py)."""
+    gas = scene.ic.snapshot.gas
+    p = scene.params
+    gamma = float(p["dConstGamma"])
+    h = np.asarray(gas["hsmooth"], dtype=np.float64)              # = fBall/2 of the IC's density pass
+    c = np.sqrt(gamma * (gamma - 1.0) * scene.u)
+    cfl = float(p["dEtaCourant"])
+    return {"pos": scene.ic.snapshot.gas_pos(), "vel": np.zeros((scene.n, 3)), "mass": scene.mass,
+            "h": h, "rho": np.asarray(gas["rho"], dtype=np.float64), "u": scene.u,
+            "box": np.array([p["dxPeriod"], p["dyPeriod"], p["dzPeriod"]], dtype=np.float64), "dim": scene.dim,
+            "gamma": gamma, "alpha": float(p["dConstAlpha"]), "beta": float(p["dConstBeta"]),
+            "kernel_factor": kernel_factor(float(p["nSmooth"]), scene.dim), "t_end": float(t_end),
+            "cfl": cfl, "dt": float(np.min(cfl * h / c))}
+
+
+def run_pysph(scene: scenes.Scene, t_end: float, workdir: Path, python: str) -> dict:
+    """PySPH on the scene's IC to ``t_end`` (one thread): final arrays and timing."""
+    inp, out = workdir / f"{scene.name}-pysph-in.npz", workdir / f"{scene.name}-pysph-out.npz"
+    np.savez(inp, **pysph_input(scene, t_end))
+    load_before = et.load_average()
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    start = time.perf_counter()
+    proc = subprocess.run([python, str(HERE / "pysph_sod.py"), str(inp), str(out)], capture_output=True,
+                          text=True, env=env, cwd=workdir)
+    wall = time.perf_counter() - start
+    if proc.returncode != 0:
+        return {"error": (proc.stderr.strip().splitlines() or [f"exit {proc.returncode}"])[-1]}
+    res = dict(np.load(out))
+    steps = int(res["steps"])
+    solve = float(res["solve_seconds"])
+    return {"arrays": res, "time": float(res["time"]), "steps": steps, "setup_seconds": float(res["setup_seconds"]),
+            "solve_seconds": solve, "process_seconds": wall, "particle_steps": steps * scene.n,
+            "us_per_particle_step": 1e6 * solve / (steps * scene.n), "version": str(res["pysph_version"]),
+            "load_before": load_before, "load_after": et.load_average()}
+
+
+def run_sphtest(scene: scenes.Scene, t_end: float, threads: int = 1) -> dict:
+    """sphtest's engine on the same IC to ``t_end`` (a whole number of base steps)."""
+    n_steps = max(1, round(t_end / scene.dDelta))
+    load_before = et.load_average()
+    eng = scene.engine(threads)
+    start = time.perf_counter()
+    records = [eng.step(scene.dDelta) for _ in range(n_steps)]
+    wall = time.perf_counter() - start
+    step_wall = sum(r.wall_seconds for r in records)
+    updates = sum(r.particle_updates for r in records)
+    state = eng.state()
+    return {"state": state, "time": eng.time, "steps": n_steps, "substeps": sum(r.substeps for r in records),
+            "solve_seconds": wall, "step_seconds": step_wall, "particle_updates": updates,
+            "us_per_update": 1e6 * step_wall / updates, "threads": threads,
+            "load_before": load_before, "load_after": et.load_average()}
+
+
+def snapshot(time_code: float, mass, pos, vel, rho, u, h, scene: scenes.Scene):
+    """A Tipsy snapshot of final particles: temp from u with the scene's units, hsmooth = h (= fBall/2)."""
+    sc = scene.ic.scene
+    units = Units.from_dict(sc["units"])
+    temp = units.T_from_u(np.asarray(u, dtype=np.float64), sc["gamma"], sc["mean_molecular_weight"])
+    return tipsy.gas_snapshot(time_code, mass, pos, vel=vel, rho=rho, temp=temp, hsmooth=h, byteorder="big")
+
+
+def score(snap, scene: scenes.Scene, path: Path) -> dict:
+    """Metrics of ``snap`` as ``sphtest compare`` computes them (written to ``path`` first)."""
+    from sphtest.commands.compare import compare_snapshot
+    tipsy.write(path, snap, byteorder="big")
+    record, _ = compare_snapshot(path, dict(scene.ic.scene, sidecar=f"{scene.name} (benchmarks/scenes.py)"),
+                                 None, {})
+    return {"metrics": {k: record["metrics"].get(k) for k in SCORED}, "verdict": record["verdict"],
+            "failed": record["failed"], "preset": record["preset"]}
+
+
+def compare_scene(kind: str, scene: scenes.Scene, t_end: float, workdir: Path, python: str) -> dict:
+    """Both codes on one IC: timing, ratio and scores."""
+    out = {"scene": scene.name, "scene_kind": kind, "description": scene.description, "n": scene.n,
+           "t_end": t_end, "n_smooth": scene.params["nSmooth"],
+           "kernel_factor": kernel_factor(float(scene.params["nSmooth"]), scene.dim),
+           "alpha": scene.params["dConstAlpha"], "beta": scene.params["dConstBeta"],
+           "courant": scene.params["dEtaCourant"]}
+    ours = run_sphtest(scene, t_end)
+    st = ours.pop("state")
+    try:
+        ours.update(score(snapshot(ours["time"], st["mass"], st["pos"], st["vel"], st["rho"], st["u"],
+                                   st["fball"] / 2.0, scene), scene, workdir / f"{scene.name}-sphtest.tipsy"))
+    except Exception as err:  # a score failure must not hide the timing
+        ours["score_error"] = str(err)
+    out["sphtest"] = ours
+    theirs = run_pysph(scene, ours["time"], workdir, python)
+    if "error" not in theirs:
+        a = theirs.pop("arrays")
+        pos = np.stack([a["x"], a["y"], a["z"]], axis=1)
+        vel = np.stack([a["vx"], a["vy"], a["vz"]], axis=1)
+        try:
+            theirs.update(score(snapshot(theirs["time"], a["m"], pos, vel, a["rho"], a["u"], a["h"], scene), scene,
+                                workdir / f"{scene.name}-pysph.tipsy"))
+        except Exception as err:
+            theirs["score_error"] = str(err)
+        out["ratio"] = theirs["us_per_particle_step"] / ours["us_per_update"]
+        out["wall_ratio"] = theirs["solve_seconds"] / ours["step_seconds"]
+    out["pysph"] = theirs
+    return out
+
+
+def run(quick: bool = False, python: str | None = None, keep: Path | None = None) -> dict:
+    """Both Sod ICs on both codes; a skip record (with the reason) when PySPH is not there."""
+    status = pysph_status(python)
+    result = {"pysph": status, "scenes": []}
+    if not status["available"]:
+        print(f"peers: skipped PySPH: {status['reason']}", file=sys.stderr)
+        return result
+    # The 1D tube to the thesis's end time; the 3D tube only its first few steps:
+    # PySPH 1.0b2 measured ~1 ms per particle-step on it here (13 steps to t = 0.05
+    # took 284 s on a loaded machine), so t = 1 would take hours.
+    plan = [("sod1d", scenes.sod_1d(800), 0.2 if quick else 1.0),
+            ("sod3d", scenes.sod_tube_3d(64), 0.02 if quick else 0.05)]
+    with tempfile.TemporaryDirectory(prefix="sphtest-peers-") as tmp:
+        workdir = Path(keep) if keep else Path(tmp)
+        workdir.mkdir(parents=True, exist_ok=True)
+        for kind, scene, t_end in plan:
+            row = compare_scene(kind, scene, t_end, workdir, status["python"])
+            result["scenes"].append(row)
+            print(markdown({"pysph": status, "scenes": [row]}), file=sys.stderr, flush=True)
+    return result
+
+
+def _g(x, fmt="{:.3g}"):
+    return "—" if x is None else fmt.format(x)
+
+
+def markdown(peers: dict) -> str:
+    """A table of both codes per scene."""
+    status = peers["pysph"]
+    if not status["available"]:
+        return f"PySPH skipped: {status['reason']}"
+    lines = [f"PySPH {status['version']} (GasDScheme mpm, CubicSpline, PEC, global adaptive dt), one thread each.", "",
+             "| scene | N | t_end | code | steps | us/particle-step | solve s | L1 rho | L1 P | L1 v "
+             "| shock pos err (h_L) | verdict | load |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for row in peers["scenes"]:
+        for code in ("sphtest", "pysph"):
+            r = row.get(code, {})
+            if "error" in r:
+                lines.append(f"| {row['scene']} | {row['n']} | {row['t_end']:g} | {code} | error: {r['error']} |"
+                             + " |" * 8)
+                continue
+            m = r.get("metrics", {})
+            steps = f"{r['steps']} ({r['substeps']} substeps)" if code == "sphtest" else str(r["steps"])
+            us = r["us_per_update"] if code == "sphtest" else r["us_per_particle_step"]
+            secs = r["step_seconds"] if code == "sphtest" else r["solve_seconds"]
+            lines.append(f"| {row['scene']} | {row['n']} | {row['t_end']:g} | {code} | {steps} | {us:.3g} | {secs:.3g} "
+                         f"| {_g(m.get('L1_rho'))} | {_g(m.get('L1_P'))} | {_g(m.get('L1_v'))} "
+                         f"| {_g(m.get('shock_pos_err'))} | {r.get('verdict', r.get('score_error', '—'))} "
+                         f"| {r['load_before'][0]:.1f} |")
+        if "ratio" in row:
+            lines.append(f"| {row['scene']} | | | **PySPH / sphtest** | | **{row['ratio']:.3g}x** per update "
+                         f"| {row['wall_ratio']:.3g}x wall | | | | | | |")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="shorter end times (1D: 0.2 instead of 1.0, 3D: 0.02 instead of 0.05)")
+    ap.add_argument("--python", default=None, help=f"the PySPH venv's python (default {DEFAULT_PYTHON})")
+    ap.add_argument("--keep", default=None, help="keep ICs and final snapshots in this folder")
+    ap.add_argument("--out", default=str(RESULTS / "peers"), help="PREFIX for PREFIX.json and PREFIX.md")
+    args = ap.parse_args(argv)
+    from sphtest import atomic
+    result = {"machine": et.machine_info(), **run(args.quick, args.python, args.keep)}
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    atomic.write_text(out.with_suffix(".json"), json.dumps(result, indent=1, default=str) + "\n")
+    atomic.write_text(out.with_suffix(".md"), "# sphtest vs PySPH\n\n" + markdown(result) + "\n")
+    print(markdown(result))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,239 @@
+"""Every benchmark in one command: engine throughput, the performance issue's scenes, the peer.
+
+    PYTHONPATH=python python benchmarks/run_all.py [--quick] [--peers] [--threads 1 2] [--repeats 3]
+
+Each case runs in its own process (peak memory is its own): one warm-up base step,
+then ``--repeats`` timed windows; the tables give the median and the spread
+(max - min over the median) of each figure. ``--quick`` drops the 64^3 cases and
+times one base step a window. ``--peers`` adds PySPH on the same 1D and 3D Sod ICs
+(``benchmarks/peers.py``; needs a PySPH venv, see the README).
+
+Writes benchmarks/results/latest.json and latest.md (commit, CPU, cores, load).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+for p in (str(HERE), str(ROOT / "python")):
+    if p not in sys.path:
+        sys.path.insert(0, p)
+
+import engine_throughput as et  # noqa: E402
+import scenes  # noqa: E402
+
+# Goals of the performance issue, and the figures published there for other codes.
+GOALS = {
+    "sod3d_us_1thread": 5.0,        # <= us per particle update, 3D tube ~48 neighbours, 1 thread
+    "sod3d_speedup_2threads": 1.8,  # >= 1-thread time / 2-thread time
+    "sod3d_vs_pysph": 15.0,         # >= PySPH us/particle-step / sphtest us/update, same IC, same run
+    "sod1d_us": 0.9,                # <= us per particle update, 1D Sod 800 + 100
+    "on_flatness": 0.30,            # cost per update from 16^3 to 64^3 within 30 %
+}
+REFERENCE = {
+    "SWIFT": {"sod3d_us_1thread": 6.0, "sod3d_us_2threads": 3.3, "sod1d_us": 0.9},
+    "PySPH 1.0b2": {"sod3d_us_per_particle_step": 82.0, "sod1d_us_per_particle_step": 3.4,
+                    "sod1d_particles": 720},
+}
+
+
+def plan(quick: bool, threads) -> list:
+    """(group, kind, size, nSmooth, threads, steps per window) of every engine case."""
+    big = not quick
+    steps3d, steps1d = (1, 5) if quick else (2, 10)
+    rows = []
+    for side in (16, 32) + ((64,) if big else ()):
+        for ns in (32.0, 64.0):
+            for t in threads:
+                rows.append(("throughput", "lattice", side, ns, t, steps3d))
+    for t in threads:
+        rows.append(("sod3d", "sod3d", 64, 48.0, t, steps3d))
+    for t in threads:
+        rows.append(("sod1d", "sod1d", 800, None, t, steps1d))
+    for side in (32,) + ((64,) if big else ()):
+        for t in threads:
+            rows.append(("sedov3d", "sedov3d", side, 32.0, t, steps3d))
+    return rows
+
+
+def pipeline_cost(threads: int = 0, steps: int = 2) -> dict:
+    """``sphtest run`` of the 3D tube IC for ``steps`` base steps: whole wall time against the engine's."""
+    from sphtest.ics import common
+    scene = scenes.sod_tube_3d(64)
+    with tempfile.TemporaryDirectory(prefix="sphtest-bench-") as tmp:
+        prefix = Path(tmp) / "tube"
+        common.write_ic(prefix, scene.ic)
+        env = dict(os.environ)
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT / "python"), env.get("PYTHONPATH")]))
+        cmd = [sys.executable, "-m", "sphtest.cli", "run", "tube.par", "--set", f"nSteps={steps}",
+               "--set", f"iOutInterval={steps}", "--threads", str(threads), "--quiet"]
+        load_before = et.load_average()
+        start = time.perf_counter()
+        proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, env=env)
+        wall = time.perf_counter() - start
+        if proc.returncode != 0:
+            return {"error": (proc.stderr.strip().splitlines() or [f"exit {proc.returncode}"])[-1]}
+        records = [json.loads(line) for line in (Path(tmp) / "tube.steps.jsonl").read_text().splitlines()]
+    step_wall = sum(r["wall_seconds"] for r in records)
+    updates = sum(r["particle_updates"] for r in records)
+    return {"scene": scene.name, "n": scene.n, "threads": threads or os.cpu_count(), "steps": steps,
+            "command_seconds": wall, "engine_step_seconds": step_wall, "overhead_seconds": wall - step_wall,
+            "us_per_update_whole": 1e6 * wall / updates, "us_per_update_engine": 1e6 * step_wall / updates,
+            "load_before": load_before, "load_after": et.load_average()}
+
+
+def _median(row, key):
+    return row[key]["median"] if row and "error" not in row else None
+
+
+def find(rows, kind_name_prefix: str, threads: int):
+    for r in rows:
+        if "error" not in r and r["scene"].startswith(kind_name_prefix) and r["threads"] == threads:
+            return r
+    return None
+
+
+def evaluate_goals(rows, peers=None) -> list:
+    """The issue's goals beside what was measured: {goal, target, measured, met}."""
+    out = []
+    s1, s2 = find(rows, "sod3d-", 1), find(rows, "sod3d-", 2)
+    us1 = _median(s1, "us_per_update")
+    us2 = _median(s2, "us_per_update")
+    out.append({"goal": "3D Sod tube (18432, nSmooth 48), us/update, 1 thread", "target": f"<= {GOALS['sod3d_us_1thread']}",
+                "measured": us1, "met": None if us1 is None else us1 <= GOALS["sod3d_us_1thread"],
+                "reference": f"SWIFT {REFERENCE['SWIFT']['sod3d_us_1thread']}"})
+    speed = us1 / us2 if us1 and us2 else None
+    out.append({"goal": "3D Sod tube, 2-thread speed-up", "target": f">= {GOALS['sod3d_speedup_2threads']}",
+                "measured": speed, "met": None if speed is None else speed >= GOALS["sod3d_speedup_2threads"],
+                "reference": f"SWIFT {REFERENCE['SWIFT']['sod3d_us_1thread'] / REFERENCE['SWIFT']['sod3d_us_2threads']:.2f}"
+                             f" ({REFERENCE['SWIFT']['sod3d_us_2threads']} us on 2 threads)"})
+    ratio = None
+    if peers:
+        tube = next((p for p in peers.get("scenes", []) if p.get("scene_kind") == "sod3d" and "ratio" in p), None)
+        ratio = tube["ratio"] if tube else None
+    out.append({"goal": "3D Sod tube, PySPH us/particle-step over sphtest us/update (same IC, same run, 1 thread)",
+                "target": f">= {GOALS['sod3d_vs_pysph']}", "measured": ratio,
+                "met": None if ratio is None else ratio >= GOALS["sod3d_vs_pysph"],
+                "reference": f"PySPH 1.0b2 published {REFERENCE['PySPH 1.0b2']['sod3d_us_per_particle_step']} us"})
+    d1 = _median(find(rows, "sod1d-", 1), "us_per_update")
+    out.append({"goal": "1D Sod (800 + 100), us/update, 1 thread", "target": f"<= {GOALS['sod1d_us']}",
+                "measured": d1, "met": None if d1 is None else d1 <= GOALS["sod1d_us"],
+                "reference": f"SWIFT {REFERENCE['SWIFT']['sod1d_us']}; PySPH {REFERENCE['PySPH 1.0b2']['sod1d_us_per_particle_step']} (720)"})
+    costs = {}
+    for side in (16, 32, 64):
+        r = find(rows, f"lattice-{side}^3-ns32", 1)
+        if r:
+            costs[side] = _median(r, "us_per_update")
+    flat = None
+    if 16 in costs and len(costs) > 1:
+        flat = max(costs.values()) / min(costs.values()) - 1.0
+    span = "16^3 to 64^3" if 64 in costs else "16^3 to 32^3 only (--quick)"
+    out.append({"goal": f"O(N): lattice nSmooth 32, 1 thread, us/update {span}: (max/min - 1)",
+                "target": f"<= {GOALS['on_flatness']:.0%}", "measured": flat,
+                "met": None if flat is None else flat <= GOALS["on_flatness"],
+                "reference": ", ".join(f"{k}^3: {v:.2f} us" for k, v in costs.items())})
+    return out
+
+
+# -- Markdown -----------------------------------------------------------------------------------
+
+def _g(x, fmt="{:.3g}"):
+    return "—" if x is None else fmt.format(x)
+
+
+def markdown(result: dict) -> str:
+    m = result["machine"]
+    lines = [f"# sphtest benchmarks ({'quick' if result['quick'] else 'full'})", "",
+             f"- commit `{m['git']}`, {m['date']}",
+             f"- CPU {m['cpu']}, {m['cores']} cores; Python {m['python']}, numpy {m['numpy']}",
+             f"- load average at start {m['load_average']}, at end {result['load_end']}",
+             f"- {result['repeats']} timed windows a case after 1 warm-up step; median (spread = (max - min)/median)",
+             "", "## Goals", "", "| goal | target | measured | met | reference |", "|---|---|---|---|---|"]
+    for g in result["goals"]:
+        met = "—" if g["met"] is None else ("yes" if g["met"] else "**no**")
+        meas = _g(g["measured"], "{:.0%}" if "O(N)" in g["goal"] and g["measured"] is not None else "{:.3g}")
+        lines.append(f"| {g['goal']} | {g['target']} | {meas} | {met} | {g['reference']} |")
+    lines += ["", "## Engine cases", "",
+              "| scene | N | nSmooth | thr | s/step | us/update | spread | CPU us/update | interactions/update "
+              "| M interactions/s | k updates/s | substeps/window | peak RSS MB | engine B/particle | load (1 min) |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in result["engine"]:
+        if "error" in r:
+            lines.append(f"| {r['scene']} | | | {r['threads']} | error: {r['error']} |" + " |" * 10)
+            continue
+        lines.append(
+            f"| {r['scene']} | {r['n']} | {r['n_smooth']:g} | {r['threads']} | {r['seconds_per_step']['median']:.3g} "
+            f"| {r['us_per_update']['median']:.3g} | {r['us_per_update']['spread']:.0%} "
+            f"| {r['cpu_us_per_update']['median']:.3g} | {r['interactions_per_update']['median']:.1f} "
+            f"| {r['interactions_per_s']['median'] / 1e6:.3g} | {r['updates_per_s']['median'] / 1e3:.4g} "
+            f"| {r['substeps']['median']:g} | {r['peak_rss_bytes'] / 2**20:.0f} | {r['engine_bytes_per_particle']:.0f} "
+            f"| {r['load_before'][0]:.1f} |")
+    p = result.get("pipeline")
+    if p:
+        lines += ["", "## Whole pipeline (`sphtest run`, 3D tube)", ""]
+        if "error" in p:
+            lines.append(f"error: {p['error']}")
+        else:
+            lines.append(f"{p['steps']} base steps, {p['threads']} threads: command {p['command_seconds']:.2f} s, "
+                         f"engine steps {p['engine_step_seconds']:.2f} s (overhead {p['overhead_seconds']:.2f} s: "
+                         f"start-up, IC read, first density, snapshot); {p['us_per_update_whole']:.3g} us/update whole, "
+                         f"{p['us_per_update_engine']:.3g} in the engine; load {p['load_before'][0]:.1f}")
+    peers = result.get("peers")
+    if peers is not None:
+        import peers as peers_mod
+        lines += ["", "## Peers (same IC, same run)", "", peers_mod.markdown(peers)]
+    lines.append("")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="no 64^3 cases, one base step a window")
+    ap.add_argument("--peers", action="store_true", help="also run PySPH on the 1D and 3D Sod ICs")
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--no-pipeline", action="store_true", help="skip the `sphtest run` whole-pipeline case")
+    ap.add_argument("--out", default=str(HERE / "results" / "latest"), help="PREFIX for PREFIX.json and PREFIX.md")
+    args = ap.parse_args(argv)
+
+    from sphtest import atomic
+    machine = et.machine_info()
+    print(f"sphtest benchmarks: commit {machine['git']}, {machine['cpu']}, {machine['cores']} cores, "
+          f"load {machine['load_average']}", file=sys.stderr)
+    rows = []
+    for group, kind, size, ns, t, steps in plan(args.quick, args.threads):
+        row = et.measure_in_subprocess(kind, size, ns, t, steps=steps, repeats=args.repeats)
+        row["group"] = group
+        rows.append(row)
+        print(et.fmt_row(row), file=sys.stderr, flush=True)
+    result = {"machine": machine, "quick": args.quick, "repeats": args.repeats, "engine": rows,
+              "goals_targets": GOALS, "reference": REFERENCE}
+    if not args.no_pipeline:
+        result["pipeline"] = pipeline_cost(threads=max(args.threads), steps=1 if args.quick else 2)
+        print(f"pipeline: {result['pipeline']}", file=sys.stderr)
+    peers = None
+    if args.peers:
+        import peers as peers_mod
+        peers = peers_mod.run(quick=args.quick)
+        result["peers"] = peers
+    result["goals"] = evaluate_goals(rows, peers)
+    result["load_end"] = et.load_average()
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    atomic.write_text(out.with_suffix(".json"), json.dumps(result, indent=1, default=str) + "\n")
+    text = markdown(result)
+    atomic.write_text(out.with_suffix(".md"), text)
+    print(text)
+    print(f"wrote {out.with_suffix('.json')} and {out.with_suffix('.md')}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,151 @@
+"""The benchmark scenes at a tiny size, through the functions the benchmarks use.
+
+Speed is never asserted: these keep the scenes, the measurement arithmetic and the
+report working, and check the scenes are what the benchmarks say they are.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+sys.path.insert(0, str(BENCH))
+
+import engine_throughput as et  # noqa: E402
+import peers  # noqa: E402
+import run_all  # noqa: E402
+import scenes  # noqa: E402
+from sphtest.engine import StepRecord  # noqa: E402
+
+TINY = {
+    "sod1d": lambda: scenes.sod_1d(80),
+    # The benchmark's tube is 64 x 16 x 16 + 32 x 8 x 8; at nSmooth 48 the sparse
+    # side needs 5+ particles across (16 x 4 x 4 + 8 x 2 x 2 cannot hold a kernel).
+    "sod3d": lambda: scenes.sod_tube_3d(24, cross=12),
+    "sedov3d": lambda: scenes.sedov_3d(8),
+    "lattice": lambda: scenes.lattice(8, 32.0),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(TINY))
+def measured(request):
+    scene = TINY[request.param]()
+    return scene, et.measure(scene, threads=1, steps=1, repeats=2, warmup=1)
+
+
+def test_sod1d_is_800_plus_100_of_equal_mass():
+    s = scenes.sod_1d(800)
+    x = s.pos[:, 0]
+    assert s.n == 900 and np.count_nonzero(x < 0) == 800
+    # Equal masses (float32, as the Tipsy IC holds them), mean density 1 over the unit tube.
+    assert np.allclose(s.mass, s.mass[0]) and math.isclose(s.mass.sum(), 1.0, rel_tol=1e-6)
+
+
+def test_sod3d_tube_is_18432_with_the_same_dense_spacing_along_every_axis():
+    layout = scenes.sod.sod_layout(3, 64, "tube", 16)
+    assert (layout.n_left, layout.n_right) == (16384, 2048)
+    assert layout.box == (1.0, 0.125, 0.125)
+    # After sod_combine's halving, dense spacing along x is 1/(2N); across it is box/(c/2)... per axis:
+    spacing = [0.5 * b / n for b, n in zip(layout.left.box, layout.left.shape)]
+    assert np.allclose(spacing, 1.0 / 128.0)
+
+
+def test_tiny_tube_temperatures_follow_the_sod_states():
+    s = TINY["sod3d"]()
+    left = s.pos[:, 0] < 0
+    P = (s.ic.scene["gamma"] - 1.0) * s.mass * s.u          # per particle: P V = (gamma-1) m u
+    # Equal masses and the 8:1 number ratio: left P V over right P V = P_L/P_R / 8 = 10/8.
+    ratio = P[left].mean() / P[~left].mean()
+    assert ratio == pytest.approx(10.0 / 8.0, rel=0.05)
+
+
+def test_sedov_energy_is_in_one_particle():
+    s = TINY["sedov3d"]()
+    hot = s.u > 100 * np.median(s.u)
+    assert np.count_nonzero(hot) == 1
+    units = scenes.Units.from_dict(s.ic.scene["units"])
+    injected = float(s.mass[hot][0] * s.u[hot][0]) * units.energy_J
+    assert injected == pytest.approx(scenes.sedov.ENERGY_J, rel=1e-6)
+
+
+def test_measure_counts_positive_interactions_near_nsmooth(measured):
+    scene, r = measured
+    ns = scene.params["nSmooth"]
+    assert r["n"] == scene.n and r["threads"] == 1
+    assert r["interactions_per_s"]["median"] > 0 and r["updates_per_s"]["median"] > 0
+    # Each active particle meets about nSmooth neighbours in each of its two loops.
+    assert 0.5 * ns <= r["density_interactions_per_update"] <= 2.0 * ns
+    assert 0.5 * ns <= r["force_interactions_per_update"] <= 2.0 * ns
+    assert r["peak_rss_bytes"] > 0 and math.isfinite(r["us_per_update"]["median"])
+
+
+def test_measured_run_keeps_fields_finite():
+    scene = TINY["sod3d"]()
+    eng = scene.engine(threads=1)
+    recs = [eng.step(scene.dDelta) for _ in range(2)]
+    state = eng.state()
+    for name in ("pos", "vel", "rho", "u", "fball", "pressure"):
+        assert np.all(np.isfinite(state[name])), name
+    assert np.all(state["rho"] > 0)
+    assert all(r.density_interactions > 0 and r.force_interactions > 0 for r in recs)
+    # No net force on a closed periodic box: momentum stays ~0 (scale: total mass x sound speed).
+    c = float(np.max(state["sound"]))
+    assert np.max(np.abs(eng.momentum())) < 1e-8 * scene.mass.sum() * c
+
+
+def _rec(wall, updates, dens, force, substeps=1):
+    return StepRecord(step=1, time=0.0, dt_min=0.1, dt_max=0.1, substeps=substeps, rung_histogram=[updates],
+                      density_interactions=dens, force_interactions=force, particle_updates=updates,
+                      wall_seconds=wall)
+
+
+def test_window_metrics_arithmetic():
+    w = et.window_metrics([_rec(0.5, 1000, 30000, 32000), _rec(1.5, 3000, 90000, 96000, 2)], cpu_seconds=3.0)
+    assert w["us_per_update"] == pytest.approx(2.0 / 4000 * 1e6)
+    assert w["interactions_per_s"] == pytest.approx(248000 / 2.0)
+    assert w["interactions_per_update"] == pytest.approx(62.0)
+    assert w["seconds_per_step"] == pytest.approx(1.0) and w["substeps"] == 3
+    assert w["cpu_us_per_update"] == pytest.approx(750.0) and w["cpu_per_wall"] == pytest.approx(1.5)
+
+
+def test_spread_is_median_and_relative_range():
+    s = et.spread([3.0, 1.0, 2.0])
+    assert (s["median"], s["min"], s["max"]) == (2.0, 1.0, 3.0)
+    assert s["spread"] == pytest.approx(1.0)
+
+
+def _row(scene, threads, us):
+    return {"scene": scene, "threads": threads, "us_per_update": {"median": us}}
+
+
+def test_goals_compute_speedup_flatness_and_verdicts():
+    rows = [_row("sod3d-18432", 1, 4.0), _row("sod3d-18432", 2, 2.5), _row("sod1d-900", 1, 1.0),
+            _row("lattice-16^3-ns32", 1, 5.0), _row("lattice-32^3-ns32", 1, 6.0),
+            _row("lattice-64^3-ns32", 1, 7.0)]
+    peer = {"scenes": [{"scene_kind": "sod3d", "ratio": 12.0}]}
+    goals = {g["goal"].split(",")[0]: g for g in run_all.evaluate_goals(rows, peer)}
+    tube = [g for g in run_all.evaluate_goals(rows, peer)]
+    assert tube[0]["measured"] == 4.0 and tube[0]["met"] is True
+    assert tube[1]["measured"] == pytest.approx(1.6) and tube[1]["met"] is False
+    assert tube[2]["measured"] == 12.0 and tube[2]["met"] is False
+    assert tube[3]["measured"] == 1.0 and tube[3]["met"] is False
+    assert tube[4]["measured"] == pytest.approx(0.4) and tube[4]["met"] is False
+    assert len(goals) >= 3
+
+
+def test_markdown_has_a_row_per_case(measured):
+    scene, r = measured
+    result = {"machine": et.machine_info(), "quick": True, "repeats": 2, "engine": [r], "load_end": [0, 0, 0],
+              "goals": run_all.evaluate_goals([r])}
+    text = run_all.markdown(result)
+    assert f"| {scene.name} | {scene.n} |" in text
+    assert "## Goals" in text
+
+
+def test_peers_skip_names_the_reason_when_pysph_is_missing(tmp_path):
+    status = peers.pysph_status(python=str(tmp_path / "no-venv" / "bin" / "python"))
+    assert status["available"] is False and "no-venv" in status["reason"]
