@@ -72,15 +72,25 @@ DensityResult compute_density(Particles& p, const CellList& cells, const Kernel&
           cand.push_back({j, std::sqrt(r2), {d[0], d[1], d[2]}});
         });
       };
-      gather(std::min(1.25 * H, H_cap));
+      // Supports change little between steps: gather a little beyond, regather if H grows past it.
+      gather(std::min(1.1 * H, H_cap));
       double lo = 0.0, hi = 0.0;  // bracket: f(lo) < 0 < f(hi) once set (0 = unset)
       bool too_large = false, converged = false;
       int it = 0;
       for (; it < 200; ++it) {
-        double sum_w = 0.0, sum_dw = 0.0;
+        // sum_j W and sum_j dW/dH with the H-dependent factors taken out of the loop.
+        const double iH = 1.0 / H, C = K.norm * K.inv_pow(H);
+        double sw = 0.0, sdq = 0.0;
         for (const Candidate& c : cand) {
-          if (c.r < H) { sum_w += K.W(c.r, H); sum_dw += K.dWdH(c.r, H); }
+          if (c.r < H) {
+            const double q = c.r * iH;
+            double w, dw;
+            kernel_w_dw(K.type, q, w, dw);
+            sw += w;
+            sdq += dim * w + q * dw;
+          }
         }
+        const double sum_w = C * sw, sum_dw = -C * iH * sdq;
         const double V = ball_volume(dim, H);
         const double f = V * sum_w - Ns;
         if (std::fabs(f) <= cfg.density_tol * Ns) { converged = true; break; }
@@ -127,14 +137,18 @@ DensityResult compute_density(Particles& p, const CellList& cells, const Kernel&
       double rho = 0.0, drho = 0.0, dv = 0.0, cv[3] = {0, 0, 0};
       int64_t count = 0;
       const double* vi = &p.vpred(i, 0);
+      const double iH = 1.0 / H, C = K.norm * K.inv_pow(H);
       for (const Candidate& c : cand) {
         if (c.r >= H) continue;
         const double m = p.mass[c.j];
-        rho += m * K.W(c.r, H);
-        drho += m * K.dWdH(c.r, H);
+        const double q = c.r * iH;
+        double w, dw;
+        kernel_w_dw(K.type, q, w, dw);
+        rho += m * C * w;
+        drho -= m * C * iH * (dim * w + q * dw);
         ++count;
         if (c.r > 0) {
-          const double g = K.dWdr(c.r, H) / c.r;  // grad_i W = g * d
+          const double g = C * iH * dw / c.r;  // grad_i W = g * d
           const double* vj = &p.vpred(c.j, 0);
           const double dvx = vj[0] - vi[0], dvy = vj[1] - vi[1], dvz = vj[2] - vi[2];
           dv += m * g * (dvx * c.d[0] + dvy * c.d[1] + dvz * c.d[2]);

@@ -52,6 +52,34 @@ inline double kernel_dw(int type, double q) {
   }
 }
 
+// w(q) and dw/dq together (one branch on the kernel type).
+inline void kernel_w_dw(int type, double q, double& w, double& dw) {
+  if (q >= 1.0) { w = dw = 0.0; return; }
+  const double s = 1.0 - q;
+  switch (type) {
+    case CUBIC_SPLINE:
+      if (q < 0.5) { w = 1.0 - 6.0 * q * q + 6.0 * q * q * q; dw = 6.0 * q * (3.0 * q - 2.0); }
+      else { w = 2.0 * s * s * s; dw = -6.0 * s * s; }
+      return;
+    case WENDLAND_C2: {
+      const double s3 = s * s * s;
+      w = s3 * s * (1.0 + 4.0 * q); dw = -20.0 * q * s3;
+      return;
+    }
+    case WENDLAND_C4: {
+      const double s2 = s * s, s5 = s2 * s2 * s;
+      w = s5 * s * (1.0 + 6.0 * q + 35.0 / 3.0 * q * q); dw = -56.0 / 3.0 * q * (1.0 + 5.0 * q) * s5;
+      return;
+    }
+    default: {
+      const double s2 = s * s, s7 = s2 * s2 * s2 * s;
+      w = s7 * s * (1.0 + 8.0 * q + 25.0 * q * q + 32.0 * q * q * q);
+      dw = -22.0 * q * s7 * (1.0 + 7.0 * q + 16.0 * q * q);
+      return;
+    }
+  }
+}
+
 // Normalisation C_d so that the integral of C_d/H^d w(r/H) over R^d is 1.
 // Gauss-Legendre on [0,1/2] and [1/2,1] is exact for these piecewise polynomials.
 inline double kernel_norm(int type, int dim) {
