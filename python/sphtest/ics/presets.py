@@ -23,21 +23,28 @@ class Preset:
     inject: str = "ball"           # sedov: ball | particle
     radius: float | None = None    # sedov ball: r < radius; None: the count rule (sedov.choose_injection)
     count: int | None = None
+    glass: dict | None = None      # overrides of the glass recipe (sphtest.glass.RECOMMENDED)
 
     @property
     def is_ladder(self) -> bool:
         return len(self.resolutions) > 1
 
 
+# CI-sized scenes take a cheaper glass than the recommended one (Wendland C4 with
+# 128 neighbours for 400 steps): Wendland C2 with 50 neighbours (no pairing at
+# that number) for 100 steps, minutes less on 2 cores, noise about 1 %.
+CI_GLASS = {"kernel": 1, "n_smooth": 50.0, "steps": 100}
+CI_GLASS_2D = {"kernel": 1, "n_smooth": 20.0, "steps": 100}
+
 _SOD = [
     Preset("thesis", "sod", 3, (256,), "the thesis's tube: 256x32x32 + 128x16x16 glasses = 294912 particles"),
     Preset("ci", "sod", 1, (200,), "1D lattice, 200 + 25 particles: seconds on 2 cores"),
-    Preset("ci-2d", "sod", 2, (64,), "2D strip of glasses, 64x32 + 16x16 = 2304 particles"),
-    Preset("ci-3d", "sod", 3, (64,), "3D tube, 64x16x16 + 32x8x8 = 18432 particles"),
+    Preset("ci-2d", "sod", 2, (64,), "2D strip of glasses, 64x32 + 16x16 = 2304 particles", glass=CI_GLASS_2D),
+    Preset("ci-3d", "sod", 3, (64,), "3D tube, 64x16x16 + 32x8x8 = 18432 particles", glass=CI_GLASS),
     Preset("cube", "sod", 3, (64,), "the thesis's first cubic box: halves of 128^3 and 64^3 glasses "
            "(1179648 particles; to show why it fails)", geometry="cube"),
     Preset("cube-ci", "sod", 3, (16,), "the cubic box small: halves of 32^3 and 16^3 glasses (18432 particles)",
-           geometry="cube"),
+           geometry="cube", glass=CI_GLASS),
     Preset("ladder-1d", "sod", 1, (80, 160, 320, 640, 1280), "1D convergence ladder"),
     Preset("ladder-2d", "sod", 2, (64, 128, 256, 512), "2D convergence ladder"),
     Preset("ladder-3d", "sod", 3, (64, 128, 256), "3D tube convergence ladder (256: the thesis's)"),
@@ -45,8 +52,8 @@ _SOD = [
 _SEDOV = [
     Preset("thesis", "sedov", 3, (128,), "the thesis's 128^3 glass (a 32^3 glass tiled 4x4x4), energy in r < 0.02",
            radius=sedov.THESIS_RADIUS),
-    Preset("ci", "sedov", 2, (64,), "2D 64^2 glass (cylindrical blast): seconds on 2 cores"),
-    Preset("ci-3d", "sedov", 3, (16,), "3D 16^3 glass"),
+    Preset("ci", "sedov", 2, (64,), "2D 64^2 glass (cylindrical blast): seconds on 2 cores", glass=CI_GLASS_2D),
+    Preset("ci-3d", "sedov", 3, (16,), "3D 16^3 glass", glass=CI_GLASS),
     Preset("ladder-1d", "sedov", 1, (100, 200, 400, 800, 1600), "1D (planar) convergence ladder"),
     Preset("ladder-2d", "sedov", 2, (32, 64, 128, 256), "2D (cylindrical) convergence ladder"),
     Preset("ladder-3d", "sedov", 3, (16, 24, 32, 48, 64), "3D convergence and cost ladder"),
@@ -89,6 +96,7 @@ class Build:
         """Make the IC (relaxing or reading the cached glasses it needs)."""
         p = self.preset
         label = p.name if self.suffix == "" else f"{p.name}{self.suffix}"
+        glass_options = {**(p.glass or {}), **(glass_options or {})} or None
         if p.test == "sod":
             return sod.make_sod(self.dim, self.resolution, p.geometry, seed=seed, cache=cache,
                                 glass_options=glass_options, preset=label)
