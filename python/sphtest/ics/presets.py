@@ -24,6 +24,7 @@ class Preset:
     radius: float | None = None    # sedov ball: r < radius; None: the count rule (sedov.choose_injection)
     count: int | None = None
     glass: dict | None = None      # overrides of the glass recipe (sphtest.glass.RECOMMENDED)
+    run: dict | None = None        # overrides of the thesis's run parameters (nSmooth, viscosity, ...)
 
     @property
     def is_ladder(self) -> bool:
@@ -36,16 +37,24 @@ class Preset:
 CI_GLASS = {"kernel": 1, "n_smooth": 50.0, "steps": 100}
 CI_GLASS_2D = {"kernel": 1, "n_smooth": 20.0, "steps": 100}
 
+# The thesis's viscosity (alpha 1.5, beta 3) and nSmooth 32 are kept by the
+# `thesis` presets. The others use what measured best here: in 1D the cubic
+# spline with nSmooth 4 (h = dx) and alpha 1, beta 2 halve the Sod error of
+# nSmooth 5 with alpha 1.5, beta 3 (L1(rho)/rho_L 0.0015 against 0.0067 at 640 + 80).
+SOD_1D_RUN = {"nSmooth": 4, "dConstAlpha": 1.0, "dConstBeta": 2.0}
+
 _SOD = [
     Preset("thesis", "sod", 3, (256,), "the thesis's tube: 256x32x32 + 128x16x16 glasses = 294912 particles"),
-    Preset("ci", "sod", 1, (200,), "1D lattice, 200 + 25 particles: seconds on 2 cores"),
+    Preset("ci", "sod", 1, (200,), "1D lattice, 200 + 25 particles: seconds on 2 cores", run=SOD_1D_RUN),
     Preset("ci-2d", "sod", 2, (64,), "2D strip of glasses, 64x32 + 16x16 = 2304 particles", glass=CI_GLASS_2D),
     Preset("ci-3d", "sod", 3, (64,), "3D tube, 64x16x16 + 32x8x8 = 18432 particles", glass=CI_GLASS),
     Preset("cube", "sod", 3, (64,), "the thesis's first cubic box: halves of 128^3 and 64^3 glasses "
            "(1179648 particles; to show why it fails)", geometry="cube"),
     Preset("cube-ci", "sod", 3, (16,), "the cubic box small: halves of 32^3 and 16^3 glasses (18432 particles)",
            geometry="cube", glass=CI_GLASS),
-    Preset("ladder-1d", "sod", 1, (80, 160, 320, 640, 1280), "1D convergence ladder"),
+    Preset("ladder-1d", "sod", 1, (80, 160, 320, 640, 1280), "1D convergence ladder", run=SOD_1D_RUN),
+    Preset("peer-1d", "sod", 1, (640,), "1D, 640 + 80 particles: the peers' 1D Sod (PySPH, SWIFT)",
+           run=SOD_1D_RUN),
     Preset("ladder-2d", "sod", 2, (64, 128, 256, 512), "2D convergence ladder"),
     Preset("ladder-3d", "sod", 3, (64, 128, 256), "3D tube convergence ladder (256: the thesis's)"),
 ]
@@ -97,6 +106,12 @@ class Build:
         p = self.preset
         label = p.name if self.suffix == "" else f"{p.name}{self.suffix}"
         glass_options = {**(p.glass or {}), **(glass_options or {})} or None
+        ic = self._build(label, seed, cache, energy_J, glass_options)
+        ic.parameters.update(p.run or {})
+        return ic
+
+    def _build(self, label, seed, cache, energy_J, glass_options) -> common.IC:
+        p = self.preset
         if p.test == "sod":
             return sod.make_sod(self.dim, self.resolution, p.geometry, seed=seed, cache=cache,
                                 glass_options=glass_options, preset=label)
