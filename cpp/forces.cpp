@@ -14,9 +14,10 @@
 
 namespace sph {
 
-static inline ParticleView view_of(const Particles& p, int64_t i) {
-  return {&p.vpred(i, 0), p.mass[i], p.rho[i],      p.fball[i], p.omega[i],
-          p.pressure[i],  p.sound[i], p.u[i], p.balsara[i]};
+static inline ParticleView view_of(const Particles& p, const Kernel& K, int64_t i) {
+  const double H = p.fball[i], iH = 1.0 / H;
+  return {&p.vpred(i, 0), p.mass[i], p.rho[i], H, p.omega[i], p.pressure[i], p.sound[i], p.u[i],
+          p.balsara[i], iH, K.norm * K.inv_pow(H) * iH};
 }
 
 void build_scatter(Particles& p, const Config& cfg) {
@@ -66,7 +67,7 @@ ForceResult compute_forces(Particles& p, const CellList& cells, const Kernel& K,
 #pragma omp for schedule(dynamic, 64)
     for (int64_t i = 0; i < n; ++i) {
       if (!p.active[i]) continue;
-      const ParticleView a = view_of(p, i);
+      const ParticleView a = view_of(p, K, i);
       const double Hi = p.fball[i];
       double ax = 0, ay = 0, az = 0, du = 0;
       double max_signal = (1.0 + 0.6 * cfg.alpha) * a.c;
@@ -77,7 +78,7 @@ ForceResult compute_forces(Particles& p, const CellList& cells, const Kernel& K,
         separation(&p.pos(i, 0), &p.pos(j, 0), cfg.box, cfg.dim, d);
         const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
         if (r == 0.0) return;  // coincident particles exert no pair force
-        const PairResult pr = interact(K, a, view_of(p, j), d, r, s);
+        const PairResult pr = interact(K, a, view_of(p, K, j), d, r, s);
         ax += pr.acc_coef * d[0];
         ay += pr.acc_coef * d[1];
         az += pr.acc_coef * d[2];

@@ -11,6 +11,7 @@ namespace sph {
 struct ParticleView {  // what particle i or j brings to an interaction
   const double* v;     // predicted velocity
   double m, rho, H, omega, P, c, u, balsara;
+  double iH, gradC;    // 1/H and C_d / H^(d+1): dW/dr = gradC * dw/dq(r/H)
 };
 
 struct PairSettings {
@@ -28,8 +29,9 @@ struct PairResult {
 inline PairResult interact(const Kernel& K, const ParticleView& a, const ParticleView& b, const double* d,
                            double r, const PairSettings& s) {
   // Kernel gradients of both supports; grad W = (dW/dr / r) d.
-  const double gi = r < a.H ? K.dWdr(r, a.H) / r : 0.0;
-  const double gj = r < b.H ? K.dWdr(r, b.H) / r : 0.0;
+  const double ir = 1.0 / r;
+  const double gi = r < a.H ? a.gradC * kernel_dw(K.type, r * a.iH) * ir : 0.0;
+  const double gj = r < b.H ? b.gradC * kernel_dw(K.type, r * b.iH) * ir : 0.0;
   const double gbar = 0.5 * (gi + gj);
   const double vdotr = (a.v[0] - b.v[0]) * d[0] + (a.v[1] - b.v[1]) * d[1] + (a.v[2] - b.v[2]) * d[2];
   // Monaghan viscosity with pkdgrav3's h-bar = (fBall_i + fBall_j) / 4 and eps = 0.01.
