@@ -21,6 +21,9 @@ _COMMANDS = [
     "analytic",
     "relax",
     "compare",
+    "suite",
+    "sweep",
+    "chart",
 ]
 
 

@@ -1,0 +1,82 @@
+"""`sphtest suite NAME|FILE.toml`: run a suite's cases end to end and judge them against their bounds."""
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import click
+
+from ..errors import UserError
+
+
+def _parse_max(items) -> dict:
+    out = {}
+    for text in items:
+        name, sep, value = text.partition("=")
+        try:
+            number = float(value)
+        except ValueError:
+            number = -1.0
+        if not sep or not name.strip() or not number >= 0:
+            raise UserError(f"--max: {text!r} is not NAME=VALUE with a number >= 0; expected e.g. --max L1_rho=0.02")
+        out[name.strip()] = number
+    return out
+
+
+@click.command("suite")
+@click.argument("name", metavar="NAME|FILE.toml", required=False)
+@click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Results folder [default: sphtest-results/<suite>].")
+@click.option("--case", "cases", multiple=True, metavar="NAME",
+              help="Run only this case (or ladder); repeatable.")
+@click.option("--max", "maxes", multiple=True, metavar="NAME=VALUE",
+              help="Bound |metric| <= VALUE in every case (over the suite's bound); repeatable.")
+@click.option("--engine", default=None, metavar="'CMD {par}'",
+              help="Run the cases on another code: passed to `sphtest run --engine`.")
+@click.option("--threads", type=int, default=None,
+              help="Engine threads per case [default: the suite's, else all cores / --jobs].")
+@click.option("--jobs", type=int, default=None, help="Cases run at once [default: the suite's, else 1].")
+@click.option("--cache", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Glass and IC cache [default: $SPHTEST_CACHE, else cache/ beside the results folder].")
+@click.option("--list", "list_only", is_flag=True, help="List the built-in suites (or NAME's cases) and exit.")
+@click.option("--quiet", "-q", is_flag=True, help="Only the summary table (for CI).")
+def command(name, out_dir, cases, maxes, engine, threads, jobs, cache, list_only, quiet):
+    """Run the suite NAME (built in: smoke, convergence, thesis) or FILE.toml end to end.
+
+    Every case runs relax -> ic -> check -> run -> compare (-> analytic) as sphtest
+    subprocesses in its own folder <out>/<case>/ (stage logs in logs/), reusing
+    glasses and ICs cached by their recipe. Prints a table (case, scene, N, bounded
+    metrics against their bounds, verdict, wall and CPU seconds) and writes
+    summary.json, results.csv (for `sphtest chart`), summary.txt and index.html
+    (open it in a browser, no server needed).
+
+    Exit status 0 when every bound holds, 1 when one fails, 3 when a stage failed
+    (the case's verdict is then `error` with the stage's last stderr line).
+
+    `sphtest suite smoke` takes about a minute on 2 cores and needs nothing prepared.
+    """
+    from .. import suite as suite_mod
+
+    if name is None or (list_only and name is None):
+        if not list_only:
+            raise UserError("suite: no NAME; expected a built-in suite (sphtest suite --list) or FILE.toml")
+        for key, desc in suite_mod.builtin_suites().items():
+            click.echo(f"{key:12s} {desc}")
+        return 0
+    suite = suite_mod.load_suite(name)
+    if list_only:
+        for case in suite.cases:
+            click.echo(f"{case.name:24s} {case.description}")
+        return 0
+    out_dir = out_dir or Path("sphtest-results") / suite.name
+    jobs = jobs or suite.jobs
+    if threads is None:
+        threads = suite.threads if suite.threads is not None else max(1, (os.cpu_count() or 1) // jobs)
+    options = suite_mod.ChainOptions(cache=str(cache or suite_mod.default_cache(out_dir)), threads=threads,
+                                     engine=engine, max_bounds=_parse_max(maxes), quiet=quiet)
+    summary = suite_mod.run_suite(suite, out_dir, options, only=list(cases) or None, jobs=jobs)
+    click.echo(suite_mod.summary_table(summary["cases"], summary["orders"]), nl=False)
+    click.echo(f"suite {suite.name}: {summary['verdict'].upper()} in {summary['wall_seconds']:.1f} s; "
+               f"{out_dir / 'index.html'}")
+    sys.exit({"pass": 0, "fail": 1}.get(summary["verdict"], 3))
