@@ -1,0 +1,104 @@
+"""sphtest chart: Pareto fronts, convergence orders and cheapest-within-bound on constructed tables."""
+import csv
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sphtest import chart
+from sphtest.errors import UserError
+
+def _env():
+    """This checkout's sphtest first on the path (the CLI runs in other folders)."""
+    root = str(Path(__file__).resolve().parents[1] / "python")
+    return dict(os.environ, PYTHONPATH=os.pathsep.join([root, os.environ.get("PYTHONPATH", "")]))
+
+
+
+def test_pareto_front_keeps_exactly_the_non_dominated_points():
+    cost = [1.0, 2.0, 3.0, 4.0, 2.5, 5.0, 1.5]
+    err = [0.9, 0.5, 0.45, 0.1, 0.6, 0.1, 0.95]
+    # (2.5, 0.6) is beaten by (2, 0.5); (5, 0.1) by (4, 0.1); (1.5, 0.95) by (1, 0.9)
+    assert list(chart.pareto_front(cost, err)) == [0, 1, 2, 3]
+
+
+def test_pareto_front_against_brute_force_on_random_points():
+    rng = np.random.default_rng(3)
+    c, e = rng.random(200), rng.random(200)
+    dominated = [(np.any((c <= c[i]) & (e <= e[i]) & ((c < c[i]) | (e < e[i])))) for i in range(200)]
+    expected = sorted(np.flatnonzero(~np.array(dominated)), key=lambda i: c[i])
+    assert list(chart.pareto_front(c, e)) == expected
+
+
+def test_pareto_front_skips_nan_and_keeps_exact_duplicates():
+    front = chart.pareto_front([1.0, 1.0, np.nan, 0.5], [0.2, 0.2, 0.01, np.nan])
+    assert list(front) == [0, 1]
+
+
+def test_fit_order_recovers_known_order_with_noise():
+    rng = np.random.default_rng(0)
+    n = np.array([50, 100, 200, 400, 800])
+    err = 3.0 * n ** -1.5 * np.exp(rng.normal(0, 0.02, n.size))
+    fit = chart.fit_order(n, err)
+    assert fit.order == pytest.approx(1.5, abs=0.05)
+    assert fit.prefactor == pytest.approx(3.0, rel=0.3)
+    assert fit.r2 > 0.99
+
+
+def test_fit_order_exact_power_law_and_refusal_of_one_resolution():
+    fit = chart.fit_order([10, 20, 40], [1.0, 0.25, 0.0625])
+    assert fit.order == pytest.approx(2.0, abs=1e-12)
+    with pytest.raises(UserError):
+        chart.fit_order([10, 10], [0.1, 0.2])
+
+
+def _write_table(path, rows):
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def _synthetic_rows():
+    """Two kernels at four resolutions: kernel 0 converges at order 1, kernel 2 at order 2 (but costs 3x)."""
+    rows = []
+    for kernel, order, price in ((0, 1.0, 1.0), (2, 2.0, 3.0)):
+        for n in (50, 100, 200, 400):
+            rows.append({"point": f"k{kernel}-n{n}", "verdict": "pass", "iKernelType": kernel, "ic.resolution": n,
+                         "dim": 1, "L1_rho": 2.0 * n ** -order, "cpu_seconds": price * n / 100.0})
+    return rows
+
+
+def test_chart_on_constructed_table(tmp_path):
+    rows = _synthetic_rows()
+    _write_table(tmp_path / "results.csv", rows)
+    report = chart.make_chart(tmp_path, tmp_path / "chart", metric="L1_rho", cost="cpu_seconds", bounds=[1e-3])
+    orders = {o["group"]: o["order"] for o in report["orders"]}
+    assert orders["kernel=0"] == pytest.approx(1.0, abs=1e-9)
+    assert orders["kernel=2"] == pytest.approx(2.0, abs=1e-9)
+    # brute-force front on the same rows
+    c = np.array([r["cpu_seconds"] for r in rows])
+    e = np.array([r["L1_rho"] for r in rows])
+    on_front = {rows[i]["point"] for i in range(len(rows))
+                if not np.any((c <= c[i]) & (e <= e[i]) & ((c < c[i]) | (e < e[i])))}
+    assert {p["config"] for p in report["pareto"]} == {chart.label(r, ["iKernelType", "ic.resolution"])
+                                                       for r in rows if r["point"] in on_front}
+    # error <= 1e-3: kernel 0 needs N >= 2000 (not in the table); kernel 2 meets it from N = 50 (2/2500 = 8e-4)
+    best = report["cheapest"][0]
+    assert best["config"] == "kernel=2 N=50" and best["meeting"] == 4
+    for name in ("pareto.png", "convergence.png", "index.html"):
+        assert (tmp_path / "chart" / name).stat().st_size > 1000
+    assert "kernel=2 N=50" in (tmp_path / "chart" / "cheapest.csv").read_text()
+    html = (tmp_path / "chart" / "index.html").read_text()
+    assert 'src="pareto.png"' in html and "http" not in html
+
+
+def test_chart_cli_unknown_metric_is_one_line(tmp_path):
+    _write_table(tmp_path / "results.csv", _synthetic_rows())
+    proc = subprocess.run([sys.executable, "-m", "sphtest.cli", "chart", str(tmp_path), "--metric", "L9"],
+                          capture_output=True, text=True, env=_env())
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "no column 'L9'" in proc.stderr

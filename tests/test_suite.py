@@ -1,0 +1,164 @@
+"""sphtest suite: TOML loading, stage measurement, recipe cache, and the smoke suite's verdict."""
+import json
+import os
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from sphtest import suite
+from sphtest.errors import UserError
+
+def _env():
+    """This checkout's sphtest first on the path (the CLI runs in other folders)."""
+    root = str(Path(__file__).resolve().parents[1] / "python")
+    return dict(os.environ, PYTHONPATH=os.pathsep.join([root, os.environ.get("PYTHONPATH", "")]))
+
+
+
+def _write(tmp_path, text, name="s.toml"):
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def test_builtin_suites_load_with_bounds_on_every_case():
+    names = suite.builtin_suites()
+    assert {"smoke", "thesis", "convergence"} <= set(names)
+    smoke = suite.load_suite("smoke")
+    kinds = {(c.ic or {}).get("test", "glass") for c in smoke.cases}
+    dims = {c.name.split("-")[-1] for c in smoke.cases}
+    assert kinds == {"glass", "sod", "sedov"} and {"1d", "2d", "3d"} <= dims
+    assert all(c.bounds for c in smoke.cases)
+
+
+def test_ladder_expands_into_one_case_per_resolution(tmp_path):
+    s = suite.load_suite(str(_write(tmp_path, """
+        [[case]]
+        name = "l"
+        ic = { test = "sod", preset = "ladder-1d" }
+        resolutions = [80, 160]
+        orders = { L1_rho = 0.5 }
+        """)))
+    assert [c.name for c in s.cases] == ["l-r80", "l-r160"]
+    assert [c.ic["resolution"] for c in s.cases] == [80, 160] and {c.group for c in s.cases} == {"l"}
+
+
+@pytest.mark.parametrize("body, words", [
+    ('[[case]]\nname = "a"\nic = { test = "sod", presett = "ci" }\n', "a'.ic.presett: unknown option"),
+    ('[[case]]\nname = "a"\nic = { test = "sod" }\nbounds = { L1_rho = "x" }\n', "bounds.L1_rho: 'x' is not a number"),
+    ('[[case]]\nname = "a b"\nic = { test = "sod" }\n', "not a folder-safe name"),
+    ('[[case]]\nname = "a"\n', "no relax, ic or par"),
+    ('[[case]]\nname = "a"\nic = { test = "kh" }\n', "expected \"sod\" or \"sedov\""),
+])
+def test_bad_suite_files_give_one_line_naming_the_place(tmp_path, body, words):
+    path = _write(tmp_path, body)
+    with pytest.raises(UserError) as err:
+        suite.load_suite(str(path))
+    assert words in str(err.value) and str(path) in str(err.value) and "\n" not in str(err.value)
+
+
+def test_judge_fails_above_bound_and_when_unmeasured():
+    fails = suite.judge({"a": -0.03, "b": 0.01, "c": None}, {"a": 0.02, "b": 0.02, "c": 1.0, "d": 1.0})
+    assert [(f["metric"], f["by"]) for f in fails] == [("a", pytest.approx(0.01)), ("c", None), ("d", None)]
+
+
+def test_run_stage_measures_the_childs_own_cpu_and_memory(tmp_path):
+    # 0.3 s of busy CPU and a ~60 MB buffer in the child; the parent's own work does not count
+    code = "import time\nb = bytearray(60 * 2**20)\nt = time.process_time()\nwhile time.process_time() - t < 0.3: pass"
+    res = suite.run_stage("busy", [sys.executable, "-c", code], tmp_path, tmp_path / "logs")
+    assert res.ok and res.cpu_seconds >= 0.29 and res.wall_seconds >= res.cpu_seconds * 0.9
+    assert 60 <= res.max_rss_mb < 400
+    bad = suite.run_stage("bad", [sys.executable, "-c", "import sys; print('first'); sys.exit('it broke here')"],
+                          tmp_path, tmp_path / "logs")
+    assert bad.returncode == 1 and bad.error == "bad: exit 1: it broke here"
+    assert (tmp_path / "logs" / "bad.out").read_text() == "first\n"
+
+
+def test_cached_build_runs_a_recipe_once(tmp_path):
+    calls = []
+
+    def build(folder):
+        calls.append(folder)
+        (folder / "x.txt").write_text("made")
+        return suite.StageResult("make", [], 0, 0.1, 0.1, 1.0)
+
+    for case in ("c1", "c2"):
+        (tmp_path / case / "logs").mkdir(parents=True)
+        suite.cached_build(tmp_path / "cache", "k", {"n": 1}, ["x.txt"], build, tmp_path / case)
+        assert (tmp_path / case / "x.txt").read_text() == "made"
+    assert len(calls) == 1
+    suite.cached_build(tmp_path / "cache", "k", {"n": 2}, ["x.txt"], build, tmp_path / "c1")
+    assert len(calls) == 2  # another recipe, another build
+
+    def broken(folder):
+        return suite.StageResult("make", [], 3, 0.1, 0.1, 1.0, error="make: exit 3: no")
+    hit, res = suite.cached_build(tmp_path / "cache", "k", {"n": 3}, ["x.txt"], broken, tmp_path / "c1")
+    assert not hit and res.error == "make: exit 3: no"
+    entries = [p for p in (tmp_path / "cache" / "k").iterdir() if p.is_dir()]
+    assert len(entries) == 2  # the two good recipes; nothing half-made left by the broken one
+
+
+def _suite_cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "sphtest.cli", "suite", *args], cwd=cwd,
+                          capture_output=True, text=True, env=_env(), timeout=600)
+
+
+@pytest.fixture(scope="module")
+def sod_1d_case(tmp_path_factory):
+    """The smoke suite's sod-1d case, run once through the CLI."""
+    where = tmp_path_factory.mktemp("smoke")
+    proc = _suite_cli("smoke", "--case", "sod-1d", "--quiet", "-o", "out", cwd=where)
+    return where, proc
+
+
+def test_smoke_sod_1d_passes_its_bounds_with_the_stated_margin(sod_1d_case):
+    where, proc = sod_1d_case
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    summary = json.loads((where / "out" / "summary.json").read_text())
+    (rec,) = summary["cases"]
+    assert rec["verdict"] == "pass" and set(rec["stages"]) == {"ic", "check", "run", "compare", "analytic"}
+    for name, limit in rec["bounds"].items():  # calibrated as measured x 1.5 (or a floor)
+        assert abs(rec["metrics"][name]) <= limit / 1.4, name
+    assert rec["cost"]["particle_steps"] >= 60 * 225 and rec["cost"]["cpu_seconds"] > 0
+    html = (where / "out" / "index.html").read_text()
+    assert 'src="sod-1d/figures/analytic.png"' in html and "sod-1d/logs/run.err" in html
+    assert "sod-1d" in (where / "out" / "results.csv").read_text().splitlines()[1]
+
+
+def test_smoke_verdict_flips_when_a_bound_is_tightened_below_the_error(sod_1d_case):
+    where, first = sod_1d_case
+    start = time.time()
+    proc = _suite_cli("smoke", "--case", "sod-1d", "--quiet", "-o", "tight", "--max", "L1_rho=1e-9", cwd=where)
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    (rec,) = json.loads((where / "tight" / "summary.json").read_text())["cases"]
+    assert rec["verdict"] == "fail" and rec["failed"] == ["L1_rho"]
+    assert rec["stages"]["ic"]["cached"]  # the IC came from the first run's cache
+    assert "L1_rho=" in proc.stdout and "FAIL" in proc.stdout
+    assert time.time() - start < 120
+
+
+def test_a_failing_stage_is_an_error_verdict_with_its_last_stderr_line(tmp_path):
+    path = _write(tmp_path, """
+        [[case]]
+        name = "bad-kernel"
+        ic = { test = "sod", preset = "ci" }
+        set = { iKernelType = 9, nSteps = 2 }
+        check = false
+        bounds = { L1_rho = 1.0 }
+        """)
+    proc = _suite_cli(str(path), "--quiet", "-o", "out", cwd=tmp_path)
+    assert proc.returncode == 3
+    (rec,) = json.loads((tmp_path / "out" / "summary.json").read_text())["cases"]
+    assert rec["verdict"] == "error" and rec["error"].startswith("run: exit 2:") and "iKernelType" in rec["error"]
+
+
+@pytest.mark.slow
+def test_full_smoke_suite_passes_in_ninety_seconds(tmp_path):
+    start = time.time()
+    proc = _suite_cli("smoke", "--quiet", "-o", "out", "--cache", str(tmp_path / "fresh-cache"), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert time.time() - start < 90
