@@ -234,36 +234,38 @@ StepStats Simulation::step(double dDelta) {
   const double damp_rate = cfg_.velocity_damper > 0 ? 2.0 * cfg_.velocity_damper / dDelta : 0.0;
   st.dt_min = dDelta;
   st.dt_max = 0;
+  // Each particle's current step runs from tick t_start to t_end (of 2^TB per base
+  // step); a woken particle's step is cut short, so ends are stored, not derived.
+  std::vector<int64_t> t_start(n, 0), t_end(n);
+  for (int64_t i = 0; i < n; ++i) t_end[i] = len(p_.rung[i]);
+  std::vector<uint8_t> opening(n, 1);
+  auto ticks_to_time = [&](int64_t ticks) { return dDelta * std::ldexp((double)ticks, -TB); };
   int64_t T = 0;
   while (T < Tend) {
-    int rmax = 0;
     // Opening kicks of the particles whose step starts now (damping first, as pkdgrav3).
-#pragma omp parallel for schedule(static) reduction(max : rmax) if (n > PARALLEL_MIN)
+    int64_t Tn = Tend;
+#pragma omp parallel for schedule(static) reduction(min : Tn) if (n > PARALLEL_MIN)
     for (int64_t i = 0; i < n; ++i) {
-      const int r = p_.rung[i];
-      rmax = std::max(rmax, r);
-      if (T % len(r) != 0) continue;
-      const double half = 0.5 * std::ldexp(dDelta, -r);
+      Tn = std::min(Tn, t_end[i]);
+      if (!opening[i]) continue;
+      opening[i] = 0;
+      const double half = 0.5 * ticks_to_time(t_end[i] - t_start[i]);
       if (damp_rate > 0) p_.vel.row(i) *= std::exp(-damp_rate * half);
       p_.vpred.row(i) = p_.vel.row(i);
       p_.entpred[i] = p_.ent[i];
       p_.vel.row(i) += p_.acc.row(i) * half;
       p_.ent[i] += p_.dent[i] * half;
     }
-    for (int r = 0; r <= rmax; ++r) {
-      const double dt = std::ldexp(dDelta, -r);
-      st.dt_min = std::min(st.dt_min, dt);
-      st.dt_max = std::max(st.dt_max, dt);
-    }
-    const int64_t Tn = T + len(rmax);
-    const double delta = std::ldexp(dDelta, -rmax);
+    const double delta = ticks_to_time(Tn - T);
+    st.dt_min = std::min(st.dt_min, delta);
+    st.dt_max = std::max(st.dt_max, delta);
     phase_ = "drift";
     wrap_and_check_drift(delta);
-    time_ = saved_time_ + dDelta * std::ldexp((double)Tn, -TB);
+    time_ = saved_time_ + ticks_to_time(Tn);
     // Who ends a step now, and whose density they need.
     int64_t nactive = 0;
     for (int64_t i = 0; i < n; ++i) {
-      p_.active[i] = (Tn % len(p_.rung[i]) == 0);
+      p_.active[i] = (t_end[i] == Tn);
       nactive += p_.active[i];
     }
     if (nactive == n) {
@@ -295,8 +297,7 @@ StepStats Simulation::step(double dDelta) {
     const bool base_end = (Tn == Tend);
     for (int64_t i = 0; i < n; ++i) {
       if (!p_.active[i]) continue;
-      const int r = p_.rung[i];
-      const double half = 0.5 * std::ldexp(dDelta, -r);
+      const double half = 0.5 * ticks_to_time(t_end[i] - t_start[i]);
       p_.vel.row(i) += p_.acc.row(i) * half;
       p_.ent[i] += p_.dent[i] * half;
       p_.vpred.row(i) = p_.vel.row(i);
@@ -305,12 +306,38 @@ StepStats Simulation::step(double dDelta) {
         fault(i, std::string(cfg_.isentropic ? "entropy function A" : "internal energy u") + " = " +
                      fmt(p_.ent[i]) + " is not positive");
       update_thermo(p_, eos_, i);
-      if (!base_end) {
-        int rn = rung_from_dt(criterion_dt(p_, i, cfg_), dDelta, cfg_);
-        if (cfg_.rung_limiter) rn = std::max(rn, nb_rung_[i] - 2);
-        rn = std::min(rn, rung_limit(cfg_));
-        while (rn < r && Tn % len(rn) != 0) ++rn;  // a longer step must start on its own grid
-        p_.rung[i] = rn;
+      if (base_end) continue;
+      const int r = p_.rung[i];
+      int rn = rung_from_dt(criterion_dt(p_, i, cfg_), dDelta, cfg_);
+      if (cfg_.rung_limiter) rn = std::max(rn, nb_rung_[i] - 2);
+      rn = std::min(rn, rung_limit(cfg_));
+      while (rn < r && Tn % len(rn) != 0) ++rn;  // a longer step must start on its own grid
+      p_.rung[i] = rn;
+      t_start[i] = Tn;
+      t_end[i] = Tn + len(rn);
+      opening[i] = 1;
+    }
+    // Wake-up (Saitoh & Makino 2009): an inactive neighbour more than two rungs
+    // above an active particle has its step cut short to end on the limiter's
+    // grid, its opening kick corrected to the shorter step.
+    if (cfg_.rung_limiter && !base_end) {
+      for (int64_t i = 0; i < n; ++i) {
+        if (!p_.active[i]) continue;
+        const int floor_rung = (int)p_.rung[i] - 2;
+        if (floor_rung <= 0) continue;
+        auto wake = [&](int64_t j) {
+          if (p_.active[j] || (int)p_.rung[j] >= floor_rung) return;
+          const int64_t L = len(floor_rung);
+          const int64_t end = (Tn / L + 1) * L;  // the next end a rung floor_rung step can have
+          if (end >= t_end[j]) return;
+          const double cut = 0.5 * (ticks_to_time(t_end[j] - t_start[j]) - ticks_to_time(end - t_start[j]));
+          p_.vel.row(j) -= p_.acc.row(j) * cut;
+          p_.ent[j] -= p_.dent[j] * cut;
+          t_end[j] = end;
+          p_.rung[j] = floor_rung;
+        };
+        for (uint32_t j : p_.gather[i]) wake(j);
+        for (int64_t k = p_.scatter_start[i]; k < p_.scatter_start[i + 1]; ++k) wake(p_.scatter[k]);
       }
     }
     T = Tn;

@@ -55,7 +55,7 @@ inline PairResult interact(const Kernel& K, const ParticleView& a, const Particl
     du += b.m * s.conductivity * vsig * (a.u - b.u) / rhobar * (gbar * r);
   }
   res.du = du;
-  res.signal = (1.0 + 0.6 * s.alpha) * a.c - 0.6 * s.beta * mu;
+  res.signal = (1.0 + 0.6 * s.alpha) * std::max(a.c, b.c) - 0.6 * s.beta * mu;
   res.vdotr = vdotr;
   return res;
 }

@@ -1,6 +1,6 @@
-// Time-step criteria to rungs, as pkdgrav3 does it (pkdDtToRungInverse): rung 0
-// if dt >= dDelta/2, else the n with dDelta/2^(n+1) <= dt < dDelta/2^n, clipped
-// to iMaxRung - 1; and the Saitoh & Makino (2009) neighbour limiter.
+// Time-step criteria to rungs: the n with dDelta/2^n <= dt < dDelta/2^(n-1),
+// clipped to iMaxRung - 1 (pkdgrav3's pkdDtToRungInverse takes n - 1, a step of
+// up to twice the criterion); and the Saitoh & Makino (2009) neighbour limiter.
 #pragma once
 #include <cstdint>
 #include <vector>
