@@ -557,7 +557,8 @@ def run_case(case: Case, case_dir, options: ChainOptions) -> dict:
     bounds = dict(case.bounds)
     bounds.update(options.max_bounds)
     record = {"case": case.name, "kind": case.kind, "group": case.group, "description": case.description,
-              "parameters": case.parameters(), "scene": {}, "n_particles": None, "metrics": {}, "records": [],
+              "parameters": case.parameters(), "n_particles": None,
+              "scene": {k: v for k, v in (case.ic or {}).items() if k in ("test", "dim", "resolution")}, "metrics": {}, "records": [],
               "bounds": bounds, "verdict": "error", "failed": [], "error": "", "stages": {},
               "cost": {}, "files": []}
     threads = case.threads if case.threads is not None else options.threads
@@ -791,6 +792,9 @@ def run_suite(suite: Suite, out_dir, options: ChainOptions, only: list[str] | No
                "max_bounds": options.max_bounds, "cases": records, "orders": orders}
     write_text(out_dir / "summary.json", json.dumps(summary, indent=1, default=str))
     write_results_csv(out_dir / "results.csv", records)
+    roles = {"parameters": list(dict.fromkeys(k for r in records for k in r.get("parameters", {}))),
+             "metrics": sorted({k for r in records for k in r.get("metrics", {})}), "cost": list(COST_COLUMNS)}
+    write_text(out_dir / "results.json", json.dumps({"suite": suite.name, "columns": roles}, indent=1))
     text = summary_table(records, orders)
     write_text(out_dir / "summary.txt", text)
     write_index(out_dir, summary, text)
