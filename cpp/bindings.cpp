@@ -85,6 +85,7 @@ PYBIND11_MODULE(_engine, m) {
       .def_readwrite("courant_step", &Config::courant_step)
       .def_readwrite("accel_step", &Config::accel_step)
       .def_readwrite("rung_limiter", &Config::rung_limiter)
+      .def_readwrite("pkdgrav_steps", &Config::pkdgrav_steps)
       .def_readwrite("max_rung", &Config::max_rung)
       .def_readwrite("velocity_damper", &Config::velocity_damper)
       .def_readwrite("isentropic", &Config::isentropic)

@@ -20,6 +20,7 @@ struct Config {
   bool courant_step = true;    // bSphCourantStep
   bool accel_step = true;      // bSphAccelStep
   bool rung_limiter = true;    // bSphRungLimiter
+  bool pkdgrav_steps = false;  // bSphPkdgravSteps: pkdgrav3's rung mapping and Courant signal
   int max_rung = 63;           // iMaxRung (rungs are clipped to iMaxRung - 1)
   double velocity_damper = 0;  // dVelocityDamper: e-foldings of v per base step
   bool isentropic = true;      // bGasIsentropic: evolve A = P / rho^gamma

@@ -58,7 +58,7 @@ void build_scatter(Particles& p, const Config& cfg) {
 ForceResult compute_forces(Particles& p, const CellList& cells, const Kernel& K, const Config& cfg,
                            const IdealGas& eos, double max_fball, std::vector<int>& max_nb_rung) {
   const int64_t n = p.size();
-  const PairSettings s{cfg.alpha, cfg.beta, cfg.conductivity, cfg.balsara, cfg.isentropic};
+  const PairSettings s{cfg.alpha, cfg.beta, cfg.conductivity, cfg.balsara, cfg.isentropic, cfg.pkdgrav_steps};
   max_nb_rung.assign(n, 0);
   int64_t interactions = 0, updates = 0;
   build_scatter(p, cfg);

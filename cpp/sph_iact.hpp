@@ -17,6 +17,7 @@ struct ParticleView {  // what particle i or j brings to an interaction
 struct PairSettings {
   double alpha, beta, conductivity;
   bool balsara, isentropic;
+  bool own_signal;  // pkdgrav3's Courant signal: the particle's own sound speed only
 };
 
 struct PairResult {
@@ -55,7 +56,7 @@ inline PairResult interact(const Kernel& K, const ParticleView& a, const Particl
     du += b.m * s.conductivity * vsig * (a.u - b.u) / rhobar * (gbar * r);
   }
   res.du = du;
-  res.signal = (1.0 + 0.6 * s.alpha) * std::max(a.c, b.c) - 0.6 * s.beta * mu;
+  res.signal = (1.0 + 0.6 * s.alpha) * (s.own_signal ? a.c : std::max(a.c, b.c)) - 0.6 * s.beta * mu;
   res.vdotr = vdotr;
   return res;
 }

@@ -15,8 +15,10 @@ int rung_from_dt(double dt, double dDelta, const Config& cfg) {
   // The smallest n with dDelta / 2^n <= dt: the step never exceeds the criterion.
   // (pkdgrav3 takes one rung less, a step of up to twice the criterion; in a
   // point blast that costs 8 % of the energy at dEtaCourant 0.3, against 0.9 %.)
+  // pkdgrav3: the smallest n with dDelta / 2^(n+1) <= dt.
+  const int shift = cfg.pkdgrav_steps ? 1 : 0;
   int n = 0;
-  while (n < limit && std::ldexp(dDelta, -n) > dt) ++n;
+  while (n < limit && std::ldexp(dDelta, -(n + shift)) > dt) ++n;
   return n;
 }
 

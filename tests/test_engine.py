@@ -233,3 +233,27 @@ def test_nan_in_input_is_refused():
     pos[5, 1] = np.nan
     with pytest.raises(UserError, match="particle 5 has a NaN"):
         Engine(pos, None, 1.0, 1.0, EngineConfig())
+
+
+def point_blast(n=16, **config):
+    """Energy 1 in the particle nearest the centre of a cold perturbed 16^3 lattice."""
+    rng = np.random.default_rng(1)
+    pos = lattice((n, n, n), 3) + rng.uniform(-0.05, 0.05, (n ** 3, 3)) / n
+    u = np.full(n ** 3, 1e-6)
+    u[np.argmin(np.linalg.norm(pos, axis=1))] = n ** 3  # E = m u = 1
+    eng = Engine(pos, None, 1.0 / n ** 3, u, EngineConfig(n_smooth=32, alpha=1.0, beta=2.0, eta_courant=0.3, **config))
+    t_end = (0.3 / 1.15167) ** 2.5  # the exact shock reaches r = 0.3
+    for _ in range(30):
+        rec = eng.step(t_end / 30)
+    return rec
+
+
+def test_point_blast_conserves_energy_with_sphtest_steps():
+    rec = point_blast()
+    assert abs(rec.total - 1.0) < 5e-3
+
+
+def test_point_blast_with_pkdgrav3_steps_gains_energy():
+    """pkdgrav3's rung mapping and own-sound-speed Courant signal: the blast gains energy."""
+    rec = point_blast(pkdgrav_steps=True)
+    assert rec.total - 1.0 > 0.03

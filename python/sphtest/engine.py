@@ -34,6 +34,7 @@ class EngineConfig:
     courant_step: bool = True          # bSphCourantStep
     accel_step: bool = True            # bSphAccelStep
     rung_limiter: bool = True          # bSphRungLimiter
+    pkdgrav_steps: bool = False        # bSphPkdgravSteps
     max_rung: int = 63                 # iMaxRung
     velocity_damper: float = 0.0       # dVelocityDamper (e-foldings of v per base step)
     isentropic: bool = True            # bGasIsentropic
@@ -66,6 +67,7 @@ class EngineConfig:
             courant_step=bool(get("bSphCourantStep", True)),
             accel_step=bool(get("bSphAccelStep", True)),
             rung_limiter=bool(get("bSphRungLimiter", True)),
+            pkdgrav_steps=bool(get("bSphPkdgravSteps", False)),
             max_rung=int(get("iMaxRung", 63)),
             velocity_damper=float(get("dVelocityDamper", 0.0)),
             isentropic=bool(get("bGasIsentropic", True)),

@@ -71,6 +71,10 @@ SPHTEST_PARAMETERS: dict[str, ExtraParameter] = {
     "bSphRungLimiter": ExtraParameter(
         True, "neighbour rung limiter: a particle's rung stays within 2 of its neighbours' "
               "(Saitoh & Makino 2009)"),
+    "bSphPkdgravSteps": ExtraParameter(
+        False, "time steps exactly as pkdgrav3: a rung's step up to twice its criterion, and a Courant "
+               "signal velocity from the particle's own sound speed only (sphtest's default takes the "
+               "pair's larger one and keeps steps within the criterion)"),
     "bSphBalsara": ExtraParameter(
         False, "Balsara switch on the artificial viscosity"),
     "dSphConductivity": ExtraParameter(
