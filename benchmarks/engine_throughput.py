@@ -66,11 +66,26 @@ def git_revision() -> str | None:
     return out.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
 
 
+def engine_build() -> str | None:
+    """Short sha256 and mtime of the compiled engine module loaded from python/sphtest/.
+
+    Others rebuild the engine while benchmarks run; cases with different builds
+    are not comparable, so every case records the build it measured.
+    """
+    import hashlib
+    files = sorted((ROOT / "python" / "sphtest").glob("_engine*.so"))
+    if not files:
+        return None
+    data = files[0].read_bytes()
+    stamp = time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(files[0].stat().st_mtime))
+    return f"{hashlib.sha256(data).hexdigest()[:12]} ({stamp})"
+
+
 def machine_info() -> dict:
     """Commit, CPU, cores, load: what a timing needs beside it to be read."""
     import numpy
     return {"git": git_revision(), "cpu": cpu_model(), "cores": os.cpu_count(), "load_average": load_average(),
-            "python": platform.python_version(), "numpy": numpy.__version__, "platform": platform.platform(),
+            "engine_build": engine_build(), "python": platform.python_version(), "numpy": numpy.__version__, "platform": platform.platform(),
             "date": time.strftime("%Y-%m-%d %H:%M:%S %z")}
 
 
@@ -165,7 +180,7 @@ def measure(scene: scenes.Scene, threads: int, *, steps: int = 2, repeats: int =
         "force_interactions_per_update": last["force_interactions"] / last["particle_updates"],
         "peak_rss_bytes": peak_rss_bytes(), "engine_rss_bytes": max(rss_after - rss_before, 0),
         "engine_bytes_per_particle": max(rss_after - rss_before, 0) / scene.n,
-        "load_before": load_before, "load_after": load_average(),
+        "load_before": load_before, "load_after": load_average(), "engine_build": engine_build(),
     })
     return out
 

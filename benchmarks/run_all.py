@@ -151,9 +151,12 @@ def _g(x, fmt="{:.3g}"):
 
 def markdown(result: dict) -> str:
     m = result["machine"]
+    builds = sorted({r.get("engine_build") or "?" for r in result["engine"] if "error" not in r}) or [str(m.get("engine_build"))]
     lines = [f"# sphtest benchmarks ({'quick' if result['quick'] else 'full'})", "",
              f"- commit `{m['git']}`, {m['date']}",
              f"- CPU {m['cpu']}, {m['cores']} cores; Python {m['python']}, numpy {m['numpy']}",
+             f"- engine build(s) measured: {', '.join(builds)}"
+             + (" — **the engine was rebuilt during the run: cases are not comparable**" if len(builds) > 1 else ""),
              f"- load average at start {m['load_average']}, at end {result['load_end']}",
              f"- {result['repeats']} timed windows a case after 1 warm-up step; median (spread = (max - min)/median)",
              "", "## Goals", "", "| goal | target | measured | met | reference |", "|---|---|---|---|---|"]
@@ -163,11 +166,11 @@ def markdown(result: dict) -> str:
         lines.append(f"| {g['goal']} | {g['target']} | {meas} | {met} | {g['reference']} |")
     lines += ["", "## Engine cases", "",
               "| scene | N | nSmooth | thr | s/step | us/update | spread | CPU us/update | interactions/update "
-              "| M interactions/s | k updates/s | substeps/window | peak RSS MB | engine B/particle | load (1 min) |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+              "| M interactions/s | k updates/s | substeps/window | peak RSS MB | engine B/particle | load (1 min) | build |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in result["engine"]:
         if "error" in r:
-            lines.append(f"| {r['scene']} | | | {r['threads']} | error: {r['error']} |" + " |" * 10)
+            lines.append(f"| {r['scene']} | | | {r['threads']} | error: {r['error']} |" + " |" * 11)
             continue
         lines.append(
             f"| {r['scene']} | {r['n']} | {r['n_smooth']:g} | {r['threads']} | {r['seconds_per_step']['median']:.3g} "
@@ -175,7 +178,7 @@ def markdown(result: dict) -> str:
             f"| {r['cpu_us_per_update']['median']:.3g} | {r['interactions_per_update']['median']:.1f} "
             f"| {r['interactions_per_s']['median'] / 1e6:.3g} | {r['updates_per_s']['median'] / 1e3:.4g} "
             f"| {r['substeps']['median']:g} | {r['peak_rss_bytes'] / 2**20:.0f} | {r['engine_bytes_per_particle']:.0f} "
-            f"| {r['load_before'][0]:.1f} |")
+            f"| {r['load_before'][0]:.1f} | {(r.get('engine_build') or '?')[:6]} |")
     p = result.get("pipeline")
     if p:
         lines += ["", "## Whole pipeline (`sphtest run`, 3D tube)", ""]
