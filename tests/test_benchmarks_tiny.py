@@ -127,14 +127,12 @@ def test_goals_compute_speedup_flatness_and_verdicts():
             _row("lattice-16^3-ns32", 1, 5.0), _row("lattice-32^3-ns32", 1, 6.0),
             _row("lattice-64^3-ns32", 1, 7.0)]
     peer = {"scenes": [{"scene_kind": "sod3d", "ratio": 12.0}]}
-    goals = {g["goal"].split(",")[0]: g for g in run_all.evaluate_goals(rows, peer)}
-    tube = [g for g in run_all.evaluate_goals(rows, peer)]
-    assert tube[0]["measured"] == 4.0 and tube[0]["met"] is True
-    assert tube[1]["measured"] == pytest.approx(1.6) and tube[1]["met"] is False
-    assert tube[2]["measured"] == 12.0 and tube[2]["met"] is False
-    assert tube[3]["measured"] == 1.0 and tube[3]["met"] is False
-    assert tube[4]["measured"] == pytest.approx(0.4) and tube[4]["met"] is False
-    assert len(goals) >= 3
+    tube, speedup, vs_pysph, one_d, flat = run_all.evaluate_goals(rows, peer)
+    assert tube["measured"] == 4.0 and tube["met"] is True
+    assert speedup["measured"] == pytest.approx(1.6) and speedup["met"] is False
+    assert vs_pysph["measured"] == 12.0 and vs_pysph["met"] is False
+    assert one_d["measured"] == 1.0 and one_d["met"] is False
+    assert flat["measured"] == pytest.approx(0.4) and flat["met"] is False
 
 
 def test_markdown_has_a_row_per_case(measured):
