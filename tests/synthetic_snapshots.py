@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sphtest import tipsy
+from sphtest import score, tipsy
 from sphtest.analytic import riemann, sedov
 from sphtest.units import Units
 
@@ -97,9 +97,14 @@ def sedov_snapshot(scene: dict, t: float, n: int, t_profile: float | None = None
     r = dist.min(axis=0)
     nearest = np.argmin(dist, axis=0)
     prof = sol.profile(r, t if t_profile is None else t_profile)
+    # What an SPH code would measure of the sharp profile: its kernel average.
+    tp = t if t_profile is None else t_profile
+    mass = prof["rho"] / n ** dim  # masses carry the exact blast; rho is what SPH would estimate
+    prof["rho"] = score.kernel_smoothed_radial(lambda rr: sol.profile(rr, tp)["rho"], r,
+                                                np.full(len(r), 2.0 / n), dim)
     u = np.maximum(prof["u"], scene.get("u0", 1e-6))
     direction = (pos - np.stack(centres)[nearest]) / np.maximum(r, 1e-12)[:, None]
     vel = prof["v"][:, None] * direction
     temp = Units.from_dict(scene["units"]).T_from_u(u, scene["gamma"])
-    return tipsy.gas_snapshot(t, prof["rho"] / n ** dim, pos, vel=vel, rho=prof["rho"], temp=temp,
+    return tipsy.gas_snapshot(t, mass, pos, vel=vel, rho=prof["rho"], temp=temp,
                               hsmooth=1.0 / n)

@@ -113,7 +113,8 @@ def test_sedov_exact_blast_scores_ratio_one(blast):
     m = _score(sedov_snapshot(scene, t, n), scene).metrics
     r_s = sedov.sedov(1.0, 1.0, 5 / 3, 3).shock_radius(t)
     assert m["shock_radius_exact"] == pytest.approx(r_s)
-    assert m["shock_radius_ratio"] == pytest.approx(1.0, abs=1e-6)
+    # The snapshot holds the kernel-smoothed exact blast, as an SPH code would.
+    assert m["shock_radius_ratio"] == pytest.approx(1.0, abs=0.01)
     assert abs(m["shock_radius"] - r_s) < 1.0 / n  # within a lattice spacing
     assert m["sphericity"] < 0.02
     assert abs(m["energy_err"]) < 0.03             # lattice quadrature of the exact blast

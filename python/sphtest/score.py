@@ -384,6 +384,40 @@ def sedov_solution(scene: dict):
                                 int(scene["dim"]))
 
 
+def _kernel_offsets(dim: int, n: int = 3000, seed: int = 12345) -> np.ndarray:
+    """Fixed offsets (n, dim), in units of the support radius, distributed as the cubic spline."""
+    q = np.linspace(0.0, 1.0, 4001)
+    w = np.where(q < 0.5, 1 - 6 * q ** 2 + 6 * q ** 3, 2 * (1 - q) ** 3) * q ** (dim - 1)
+    cdf = np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]) * np.diff(q))])
+    rng = np.random.default_rng(seed)
+    radii = np.interp(rng.random(n), cdf / cdf[-1], q)
+    directions = rng.standard_normal((n, dim))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    return directions * radii[:, None]
+
+
+def kernel_smoothed_radial(profile, r, support, dim: int, samples: int = 1500) -> np.ndarray:
+    """A radial profile convolved with the cubic-spline kernel of support ``support(r)``.
+
+    ``profile(radii)`` is the exact quantity (tabulated once on a fine grid and
+    interpolated); the result at each ``r`` is its kernel-weighted mean over the
+    ball of radius ``support`` around a point at ``r``: what an SPH estimate of a
+    sharp profile gives.
+    """
+    r = np.asarray(r, dtype=float)
+    support = np.broadcast_to(np.asarray(support, dtype=float), r.shape)
+    grid = np.linspace(0.0, float(np.max(r + support)) * 1.001 + 1e-12, 8001)
+    table = np.asarray(profile(grid), dtype=float)
+    offsets = _kernel_offsets(dim, samples)
+    out = np.empty(len(r))
+    for k in range(0, len(r), 256):  # blocks keep the sample array small
+        rr, hh = r[k:k + 256], support[k:k + 256]
+        points = hh[:, None, None] * offsets[None, :, :]
+        points[:, :, 0] += rr[:, None]
+        out[k:k + 256] = np.interp(np.linalg.norm(points, axis=2), grid, table).mean(axis=1)
+    return out
+
+
 def score_sedov(p: Particles, scene: dict, t: float) -> Score:
     """Sedov metrics at elapsed time ``t`` > 0 (see the module docstring)."""
     if not t > 0:
@@ -408,9 +442,19 @@ def score_sedov(p: Particles, scene: dict, t: float) -> Score:
     metrics: dict = {}
     run_radius, run_peak = detectors.radial_shock_radius(r_in, rho_in, dr, rho0, r_max)
     ref_radius, ref_peak = detectors.radial_shock_radius(r_in, rho_exact, dr, rho0, r_max)
+    # The same estimator on the exact profile smoothed by the run's own kernel
+    # widths: the smoothing moves a half-peak crossing outward by about h, and
+    # that bias is the estimator's, not the code's.
+    nb_s = max(int(math.ceil(r_max / dr)), 2)
+    centres_s = (np.arange(nb_s) + 0.5) * dr
+    _, count_h, mean_h, _ = detectors.binned(r_in, 2.0 * p.h[inside], np.arange(nb_s + 1) * dr)
+    support = np.where(count_h > 0, mean_h, 2.0 * h0)
+    smoothed = kernel_smoothed_radial(lambda rr: sol.profile(rr, t)["rho"], centres_s, support, dim)
+    smooth_peak = float(np.max(smoothed))
+    smooth_radius = detectors.outer_crossing(centres_s, smoothed, rho0 + 0.5 * (smooth_peak - rho0))
     metrics["shock_radius"] = run_radius
     metrics["shock_radius_exact"] = r_s
-    ratio = run_radius / ref_radius if math.isfinite(run_radius) and ref_radius > 0 else math.nan
+    ratio = run_radius / smooth_radius if math.isfinite(run_radius) and smooth_radius > 0 else math.nan
     metrics["shock_radius_ratio"] = ratio
     metrics["shock_radius_err"] = ratio - 1.0
 
@@ -427,7 +471,8 @@ def score_sedov(p: Particles, scene: dict, t: float) -> Score:
     metrics["peak_compression_err"] = run_peak / rho0 / strong - 1.0
 
     details = {"h0": h0, "h0_from": h_source, "bin_width": dr, "r_max": r_max,
-               "shock_radius_exact_sampled": ref_radius, "strong_shock_compression": strong,
+               "shock_radius_exact_sampled": ref_radius, "shock_radius_exact_smoothed": smooth_radius,
+               "strong_shock_compression": strong,
                # The binned peak of the exact density at the same particles: the binning's share.
                "peak_compression_exact_sampled": ref_peak / rho0,
                "inject": scene.get("inject")}
