@@ -15,11 +15,11 @@ from .errors import UserError
 
 # Verbs in the order ``sphtest --help`` lists them.
 _COMMANDS = [
-    "check",
+    "relax",
     "ic",
+    "check",
     "run",
     "analytic",
-    "relax",
     "compare",
     "suite",
     "sweep",
@@ -27,15 +27,23 @@ _COMMANDS = [
 ]
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _LazyGroup(click.Group):
+    """Imports a verb's module only when that verb runs (or help lists it):
+    a suite or sweep starts the CLI hundreds of times, and scipy is slow to import."""
+
+    def list_commands(self, ctx):
+        return list(_COMMANDS)
+
+    def get_command(self, ctx, name):
+        if name not in _COMMANDS:
+            return None
+        return importlib.import_module(f".commands.{name}", __package__).command
+
+
+@click.group(cls=_LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="sphtest")
 def cli():
     """sphtest: make glasses and ICs, run SPH tests, score them against exact solutions."""
-
-
-for _name in _COMMANDS:
-    _module = importlib.import_module(f".commands.{_name}", __package__)
-    cli.add_command(_module.command)
 
 
 def main(argv=None):
