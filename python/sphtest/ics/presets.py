@@ -43,6 +43,12 @@ CI_GLASS_2D = {"kernel": 1, "n_smooth": 20.0, "steps": 100}
 # nSmooth 5 with alpha 1.5, beta 3 (L1(rho)/rho_L 0.0015 against 0.0067 at 640 + 80).
 SOD_1D_RUN = {"nSmooth": 4, "dConstAlpha": 1.0, "dConstBeta": 2.0}
 
+# The thesis's energy makes small blasts in 1D and 2D (r_s = 0.063 and 0.11 at
+# t = 0.15): a ball of r < 0.05 would be most of the blast, not a point source.
+# These inject into the few particles nearest the centre instead.
+SEDOV_1D_COUNT = 2
+SEDOV_2D_COUNT = 4
+
 _SOD = [
     Preset("thesis", "sod", 3, (256,), "the thesis's tube: 256x32x32 + 128x16x16 glasses = 294912 particles"),
     Preset("ci", "sod", 1, (200,), "1D lattice, 200 + 25 particles: seconds on 2 cores", run=SOD_1D_RUN),
@@ -61,10 +67,13 @@ _SOD = [
 _SEDOV = [
     Preset("thesis", "sedov", 3, (128,), "the thesis's 128^3 glass (a 32^3 glass tiled 4x4x4), energy in r < 0.02",
            radius=sedov.THESIS_RADIUS),
-    Preset("ci", "sedov", 2, (64,), "2D 64^2 glass (cylindrical blast): seconds on 2 cores", glass=CI_GLASS_2D),
+    Preset("ci", "sedov", 2, (64,), "2D 64^2 glass (cylindrical blast): seconds on 2 cores", glass=CI_GLASS_2D,
+           count=SEDOV_2D_COUNT),
     Preset("ci-3d", "sedov", 3, (16,), "3D 16^3 glass", glass=CI_GLASS),
-    Preset("ladder-1d", "sedov", 1, (100, 200, 400, 800, 1600), "1D (planar) convergence ladder"),
-    Preset("ladder-2d", "sedov", 2, (32, 64, 128, 256), "2D (cylindrical) convergence ladder"),
+    Preset("ladder-1d", "sedov", 1, (100, 200, 400, 800, 1600), "1D (planar) convergence ladder",
+           count=SEDOV_1D_COUNT),
+    Preset("ladder-2d", "sedov", 2, (32, 64, 128, 256), "2D (cylindrical) convergence ladder",
+           count=SEDOV_2D_COUNT),
     Preset("ladder-3d", "sedov", 3, (16, 24, 32, 48, 64), "3D convergence and cost ladder"),
 ]
 PRESETS = {"sod": {p.name: p for p in _SOD}, "sedov": {p.name: p for p in _SEDOV}}
