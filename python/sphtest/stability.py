@@ -382,11 +382,18 @@ def run_pairing(case: Case, variant: Variant, ctx: Context) -> Outcome:
 
 
 def _side_noise(ic: common.IC) -> float:
-    """The largest sigma/mean of the IC's SPH density over the two uniform sides."""
+    """The larger sigma/mean of the IC's SPH density over the two sides, one support radius
+    (fBall = 2 hsmooth) away from the interfaces at x = 0 and x = +-L/2 (where rho is smoothed across)."""
     x = ic.snapshot.gas_pos()[:, 0]
     rho = np.asarray(ic.snapshot.gas["rho"], dtype=float)
-    sides = [(x < 0), (x >= 0)]
-    return max(float(np.std(rho[s]) / np.mean(rho[s])) for s in sides)
+    fball = 2.0 * np.asarray(ic.snapshot.gas["hsmooth"], dtype=float)
+    half = 0.5 * float(ic.scene["box"][0])
+    noise = []
+    for side in (x < 0, x >= 0):
+        reach = float(fball[side].max())
+        inner = side & (np.abs(x) > reach) & (np.abs(x) < half - reach)
+        noise.append(float(np.std(rho[inner]) / np.mean(rho[inner])))
+    return max(noise)
 
 
 def run_random_ic(case: Case, variant: Variant, ctx: Context) -> Outcome:
@@ -412,15 +419,24 @@ def run_random_ic(case: Case, variant: Variant, ctx: Context) -> Outcome:
     return Outcome("fails" if noise > case.threshold else "passes", noise, also, {}, figures)
 
 
+# pkdgrav3's own time steps (rung step up to twice the criterion, own-sound-speed Courant signal).
+_PKDGRAV_STEPS = {"bSphPkdgravSteps": True}
+
 CASES = (
     Case("sedov-accel", "Sedov single-particle blast without the acceleration time-step criterion",
          "escaped_particles", 0.0, (
-             Variant("courant-only", "fails", {"bSphAccelStep": False, "bSphRungLimiter": False},
-                     note="Courant criterion alone, as pkdgrav3 before the fix (no eta/a criterion)"),
-             Variant("accel", "passes", {"bSphAccelStep": True, "bSphRungLimiter": False},
-                     note="with the acceleration criterion dEta sqrt(h/|a|)"),
-             Variant("courant+limiter", "passes", {"bSphAccelStep": False, "bSphRungLimiter": True},
-                     note="Courant with the neighbour rung limiter (Saitoh & Makino 2009)"),
+             Variant("pkdgrav3-courant-only", "fails", {**_PKDGRAV_STEPS, "bSphAccelStep": False,
+                                                         "bSphRungLimiter": False},
+                     note="pkdgrav3's Courant criterion alone (own sound speed), as before its fix: no eta/a"),
+             Variant("pkdgrav3+accel", "passes", {**_PKDGRAV_STEPS, "bSphAccelStep": True,
+                                                   "bSphRungLimiter": False},
+                     note="with the acceleration criterion dEta sqrt((fBall/2)/|a|), the fix"),
+             Variant("pkdgrav3+limiter", "passes", {**_PKDGRAV_STEPS, "bSphAccelStep": False,
+                                                     "bSphRungLimiter": True},
+                     note="Courant with the neighbour rung limiter (Saitoh & Makino 2009), no eta/a"),
+             Variant("sphtest-courant-only", "passes", {"bSphPkdgravSteps": False, "bSphAccelStep": False,
+                                                        "bSphRungLimiter": False},
+                     note="sphtest's Courant signal (the pair's larger sound speed) alone, no eta/a"),
          ), run_sedov_accel, slow=False, thesis="§4.2.3, fig. 4.2"),
     Case("contradiction", "bGasOnTheFlyPrediction together with bGasConsistentPrediction", "parameter_check",
          0.0, (

@@ -1,0 +1,151 @@
+"""The stability suite: each cheap case gives its expected verdicts with numbers far from the threshold;
+the reports carry every record; a wrong expectation makes the exit code non-zero."""
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import replace
+
+import pytest
+
+from sphtest import stability
+from sphtest.errors import UserError
+
+
+@pytest.fixture(scope="module")
+def glass_cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("glasses")
+
+
+def run(name, tmp_path, cache=None):
+    ctx = stability.Context(tmp_path, cache=cache, threads=2, quiet=True)
+    return {r["variant"]: r for r in stability.run_case(stability.get_case(name), ctx)}
+
+
+def test_contradiction_refused_before_any_step_naming_both(tmp_path):
+    rec = run("contradiction", tmp_path)
+    both, consistent = rec["both"], rec["consistent"]
+    assert both["observed"] == "fails" and both["ok"]
+    message = both["details"]["message"]
+    assert "bGasOnTheFlyPrediction" in message and "bGasConsistentPrediction" in message
+    assert message.startswith(str(tmp_path / "contradiction" / "both" / "both.par"))
+    assert both["also"]["steps"] == 0
+    assert consistent["observed"] == "passes" and consistent["also"]["steps"] == 1
+
+
+def test_sod_without_viscosity_post_shock_noise_over_ten_times_the_viscous_run(tmp_path):
+    rec = run("sod-no-viscosity", tmp_path)
+    bare, viscous = rec["alpha-beta-0"], rec["viscosity"]
+    assert bare["ok"] and viscous["ok"]
+    assert bare["value"] > 3 * bare["threshold"]
+    assert viscous["value"] < bare["threshold"]
+    assert bare["value"] > 10 * viscous["value"]
+
+
+def test_capped_rungs_trip_the_guard_while_free_rungs_conserve_energy(tmp_path):
+    rec = run("max-rung", tmp_path)
+    capped, free = rec["iMaxRung-1"], rec["rungs-free"]
+    assert capped["observed"] == "fails" and capped["ok"]
+    assert "more than half the box" in capped["details"]["fault"]
+    assert capped["also"]["steps"] < 5
+    assert free["observed"] == "passes" and free["also"]["steps"] == 5
+    # The free run splits each base step (every particle on one substep would be 5).
+    assert free["also"]["substeps"] >= 5 * 8
+    assert free["also"]["energy_drift"] < 1e-3
+
+
+def test_conductivity_shrinks_the_contact_pressure_blip(tmp_path):
+    rec = run("contact-blip", tmp_path)
+    without, with_ = rec["no-conductivity"], rec["conductivity"]
+    assert without["ok"] and with_["ok"]
+    assert with_["value"] < 0.5 * without["value"]
+    # Conductivity must not cost the rest of the tube its accuracy.
+    assert with_["also"]["L1_rho"] < 1.5 * without["also"]["L1_rho"]
+
+
+def test_sedov_courant_only_loses_particles_across_the_box_and_eta_a_saves_it(tmp_path, monkeypatch):
+    # A barely relaxed 16^3 glass (10 steps) keeps this in the default run; the failure is the time step's.
+    monkeypatch.setitem(stability.GLASS_OPTIONS, 3, {**stability.GLASS_OPTIONS[3], "steps": 10})
+    ctx = stability.Context(tmp_path, cache=tmp_path / "glasses", threads=2, quiet=True)
+    records = stability.run_case(stability.get_case("sedov-accel"), ctx,
+                                 variants=("pkdgrav3-courant-only", "pkdgrav3+accel"))
+    bare, fixed = records
+    assert bare["observed"] == "fails" and bare["ok"]
+    assert bare["value"] >= 1 and bare["also"]["steps"] == 1
+    # The one bad step also breaks the blast's shape and its energy.
+    assert bare["also"]["energy_drift"] > 10
+    assert bare["also"]["sphericity"] > 0.2
+    assert fixed["observed"] == "passes" and fixed["ok"] and fixed["also"]["steps"] == 3
+    assert fixed["also"]["energy_drift"] < 0.25
+    assert fixed["also"]["sphericity"] < bare["also"]["sphericity"] / 2
+
+
+@pytest.mark.slow
+def test_sedov_every_variant_on_the_suite_glass(tmp_path, glass_cache):
+    rec = run("sedov-accel", tmp_path, glass_cache)
+    bare = rec["pkdgrav3-courant-only"]
+    assert bare["observed"] == "fails" and bare["ok"] and bare["also"]["energy_drift"] > 10
+    for name in ("pkdgrav3+accel", "pkdgrav3+limiter", "sphtest-courant-only"):
+        good = rec[name]
+        assert good["observed"] == "passes" and good["ok"], name
+        assert good["also"]["steps"] == 3
+        assert good["also"]["energy_drift"] < 0.25
+        assert good["also"]["sphericity"] < bare["also"]["sphericity"] / 2
+
+
+@pytest.mark.slow
+def test_cubic_sod_box_unresolved_long_tube_resolved(tmp_path, glass_cache):
+    rec = run("sod-cube", tmp_path, glass_cache)
+    cube, tube = rec["cube-16"], rec["tube-64"]
+    assert cube["ok"] and tube["ok"]
+    assert cube["also"]["n_particles"] == tube["also"]["n_particles"] == 18432
+    assert not cube["also"]["plateau_reached"] and tube["also"]["plateau_reached"]
+    assert tube["value"] <= tube["threshold"]
+    assert cube["also"]["h_right"] > 3 * tube["also"]["h_right"]
+
+
+@pytest.mark.slow
+def test_cubic_spline_pairs_at_nsmooth_150_wendland_c2_does_not(tmp_path):
+    rec = run("pairing", tmp_path)
+    spline, wendland = rec["cubic-spline"], rec["wendland-c2"]
+    assert spline["ok"] and wendland["ok"]
+    assert spline["value"] > 0.2
+    assert wendland["value"] <= wendland["threshold"]
+    assert spline["also"]["median_nn_over_spacing"] < 0.5 < wendland["also"]["median_nn_over_spacing"]
+
+
+@pytest.mark.slow
+def test_random_ic_noisier_and_worse_sod_than_glass(tmp_path, glass_cache):
+    rec = run("random-ic", tmp_path, glass_cache)
+    rand, glass = rec["random"], rec["glass"]
+    assert rand["ok"] and glass["ok"]
+    assert rand["value"] > 5 * glass["value"]
+    assert rand["also"]["L1_rho"] > glass["also"]["L1_rho"]
+
+
+def test_reports_hold_every_record_and_wrong_expectation_exits_nonzero(tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    json_path = tmp_path / "records.json"
+    assert stability.run_stability(out, ["contradiction"], json_path, threads=1, quiet=True) == 0
+    records = json.loads(json_path.read_text())
+    assert [r["variant"] for r in records] == ["both", "consistent"]
+    for r in records:
+        assert set(stability.RECORD_KEYS) <= set(r)
+        assert r["ok"] == (r["observed"] == r["expected"])
+    rows = list(csv.DictReader((out / "stability.csv").open()))
+    assert [row["observed"] for row in rows] == ["fails", "passes"]
+    assert (out / "stability.png").read_bytes()[:4] == b"\x89PNG"
+    page = (out / "index.html").read_text()
+    assert 'src="stability.png"' in page and str(tmp_path) not in page.split("<body>")[1].split("contradiction/")[0]
+
+    case = stability.get_case("contradiction")
+    flipped = replace(case, variants=(replace(case.variants[0], expected="passes"),) + case.variants[1:])
+    monkeypatch.setattr(stability, "CASES", tuple(flipped if c.name == case.name else c for c in stability.CASES))
+    assert stability.run_stability(tmp_path / "out2", ["contradiction"], quiet=True) == 1
+    assert not json.loads((tmp_path / "out2" / "stability.json").read_text())[0]["ok"]
+
+
+def test_unknown_case_is_one_line_error_listing_the_cases(tmp_path):
+    with pytest.raises(UserError, match="sedov-accel.*contact-blip"):
+        stability.run_stability(tmp_path, ["sedov"], quiet=True)
+    assert stability.main(["--case", "contradiction", "-q", "-o", str(tmp_path / "cli")]) == 0
