@@ -25,6 +25,7 @@ sys.path.insert(0, str(ROOT / "python"))
 
 from sphtest import atomic, glass as G, tipsy  # noqa: E402
 from sphtest.glass_quality import measure_density, noise, quality  # noqa: E402
+from sphtest.jsonsafe import plain  # noqa: E402
 from sphtest.units import Units  # noqa: E402
 
 THESIS = ROOT.parent / "shared" / "fixtures" / "thesis"
@@ -100,7 +101,7 @@ def main():
                         and args.steps <= 800),
     }
     out = Path(args.out)
-    atomic.write_text(out.with_suffix(".json"), json.dumps(G._jsonable(result), indent=2) + "\n")
+    atomic.write_text(out.with_suffix(".json"), json.dumps(plain(result), indent=2) + "\n")
     figure(out.with_suffix(".png"), result, ref, pos, rho)
     print(json.dumps({"pkdgrav3_1600": {k: ref_q[k] for k in ("density_noise", "pressure_noise", "vrms")},
                       "sphtest": {k: ours[k] for k in ("density_noise", "pressure_noise", "vrms")},

@@ -21,6 +21,7 @@ import numpy as np
 from . import atomic, tipsy
 from .engine import Engine, EngineConfig
 from .errors import UserError
+from .jsonsafe import plain
 from .glass_quality import MEASURE_NSMOOTH, box3, measure_density, noise, quality
 from .units import Units
 
@@ -376,7 +377,7 @@ def make_glass(shape, box, dim=None, *, start="perturbed", seed=0, steps=RECOMME
 
 def recipe_key(recipe: dict) -> str:
     """A stable hash of a recipe (sorted JSON)."""
-    text = json.dumps(_jsonable(recipe), sort_keys=True)
+    text = json.dumps(plain(recipe), sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -400,7 +401,7 @@ def cached_glass(cache_dir=None, **recipe) -> Glass:
             return Glass(pos=np.array(data["pos"]), box=tuple(meta["box"]), dim=int(meta["dim"]),
                          recipe=meta["recipe"], quality=meta["quality"], u_rel=u_rel)
     glass = make_glass(**recipe)
-    meta = json.dumps(_jsonable({"box": glass.box, "dim": glass.dim, "recipe": glass.recipe,
+    meta = json.dumps(plain({"box": glass.box, "dim": glass.dim, "recipe": glass.recipe,
                                  "quality": glass.quality}))
     import io
     buf = io.BytesIO()
@@ -467,21 +468,6 @@ def sidecar_path(path) -> Path:
     return path.with_suffix(".json") if path.suffix else path.with_name(path.name + ".json")
 
 
-def _jsonable(value):
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, (np.floating, float)):
-        v = float(value)
-        return v if math.isfinite(v) else repr(v)
-    return value
-
-
 def write_glass(path, glass: Glass, temperature: float, units: Units, gamma: float, *, density: float = 1.0,
                 mu: float = 1.0, time: float = 0.0) -> None:
     """Write the glass as Tipsy (gas, mean density ``density`` in code units) plus ``<name>.json``.
@@ -511,7 +497,7 @@ def write_glass(path, glass: Glass, temperature: float, units: Units, gamma: flo
         "units": units.as_dict(),
         "recipe": glass.recipe, "quality": glass.quality,
     }
-    atomic.write_text(sidecar_path(path), json.dumps(_jsonable(side), indent=2) + "\n")
+    atomic.write_text(sidecar_path(path), json.dumps(plain(side), indent=2) + "\n")
 
 
 def infer_box(pos, dim: int):

@@ -14,6 +14,7 @@ import numpy as np
 from .. import __version__, scene as scenes, score, tipsy
 from ..atomic import write_text
 from ..errors import UserError
+from ..jsonsafe import plain
 
 KERNELS = {0: "M3 cubic spline", 1: "Wendland C2", 2: "Wendland C4", 3: "Wendland C6"}
 # Parameters worth carrying into a record (pkdgrav3 names; sphtest's own when set).
@@ -34,28 +35,6 @@ def _parse_bound(text: str) -> tuple[str, float]:
     if not sep or not name.strip() or not math.isfinite(number) or number < 0:
         raise UserError(f"--max: {text!r} is not NAME=VALUE with a number >= 0; expected e.g. --max L1_rho=0.02")
     return name.strip(), number
-
-
-def _json_safe(value):
-    """Plain JSON values: numpy scalars to Python, NaN/inf to None, tuples to lists."""
-    if isinstance(value, dict):
-        return {str(k): _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _json_safe(value.tolist())
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    if value is None or isinstance(value, str):
-        return value
-    try:
-        return int(value)  # pkdgrav3 enum symbols
-    except (TypeError, ValueError):
-        return str(value)
 
 
 @functools.lru_cache(maxsize=1)
@@ -145,7 +124,7 @@ def run_parameters(snapshot_path: Path) -> dict | None:
     explicit = loaded.explicit()
     values = {n: explicit[n] for n in _RECORDED_PARAMETERS if n in explicit}
     kernel = loaded.get("iKernelType")
-    return _json_safe({"file": str(par), "kernel": KERNELS.get(int(kernel), kernel) if kernel is not None else None,
+    return plain({"file": str(par), "kernel": KERNELS.get(int(kernel), kernel) if kernel is not None else None,
                        "nSmooth": loaded.get("nSmooth"), "alpha": loaded.get("dConstAlpha"),
                        "beta": loaded.get("dConstBeta"), "values": values})
 
@@ -218,7 +197,7 @@ def compare_snapshot(path: Path, scene: dict, preset: str | None, overrides: dic
     preset_name, bounds = score.bounds_for(here, preset, overrides)
     verdict, failures = score.judge(result.metrics, bounds)
     run = run_info(path, snap.time)
-    record = _json_safe({
+    record = plain({
         "snapshot": str(path),
         "scene": {"test": here["test"], "dim": here["dim"], "gamma": here["gamma"], "preset": here.get("preset"),
                   "sidecar": here.get("sidecar")},

@@ -14,6 +14,7 @@ from .. import atomic, glass as G, tipsy
 from ..engine import EngineConfig
 from ..errors import UserError
 from ..glass_quality import format_quality, infer_grid_shape, measure_density, quality
+from ..jsonsafe import plain
 from ..units import Units
 
 
@@ -148,7 +149,7 @@ def _run_parfile(par_file, steps, out, quiet, threads):
 def _json(data) -> str:
     import json
 
-    return json.dumps(G._jsonable(data), indent=2) + "\n"
+    return json.dumps(plain(data), indent=2) + "\n"
 
 
 @click.command("relax")

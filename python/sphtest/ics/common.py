@@ -18,6 +18,7 @@ from .. import glass as glass_mod
 from .. import atomic, params, tipsy
 from ..engine import Engine, EngineConfig
 from ..errors import UserError
+from ..jsonsafe import plain
 from ..glass_quality import box3
 from ..scene import SCENE_VERSION, validate_scene, write_scene
 from ..units import Units
@@ -222,21 +223,7 @@ def base_scene(test: str, dim: int, box, gamma: float, n: int, units: Units, pre
     return {"sphtest_scene": SCENE_VERSION, "test": test, "dim": dim, "gamma": float(gamma), "box": box,
             "t0": 0.0, "n_particles": int(n), "units": units.as_dict(),
             "mean_molecular_weight": MEAN_MOLECULAR_WEIGHT, "preset": preset or "custom",
-            "resolution": resolution, "glass": _jsonable(glass)}
-
-
-def _jsonable(value):
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.floating):
-        return float(value)
-    return value
+            "resolution": resolution, "glass": plain(glass)}
 
 
 def gas_snapshot(pos, mass, temp, gamma: float, box, dim: int, n_smooth=None):
@@ -257,7 +244,7 @@ def write_ic(prefix, ic: IC) -> ICFiles:
     values["achOutName"] = Path(prefix).name
     # Check both before writing anything, so a bad IC leaves no partial triple.
     text = params.dumps(values, "2023", ic.comment or None)
-    scene = _jsonable(ic.scene)
+    scene = plain(ic.scene)
     validate_scene(scene, files.json)
     tipsy.write(files.tipsy, ic.snapshot, byteorder="big")
     atomic.write_text(files.par, text)
