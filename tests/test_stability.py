@@ -149,3 +149,20 @@ def test_unknown_case_is_one_line_error_listing_the_cases(tmp_path):
     with pytest.raises(UserError, match="sedov-accel.*contact-blip"):
         stability.run_stability(tmp_path, ["sedov"], quiet=True)
     assert stability.main(["--case", "contradiction", "-q", "-o", str(tmp_path / "cli")]) == 0
+
+
+def test_suite_stability_cli_runs_one_case_and_writes_json(tmp_path):
+    """`sphtest suite stability --case contradiction --json F`: the entry point users call."""
+    import json
+    import subprocess
+    import sys
+
+    out = tmp_path / "json.json"
+    proc = subprocess.run([sys.executable, "-m", "sphtest.cli", "suite", "stability", "--case", "contradiction",
+                           "-o", str(tmp_path / "res"), "--json", str(out), "-q"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    records = json.loads(out.read_text())
+    assert {r["variant"] for r in records} and all(r["ok"] for r in records)
+    assert all(r["case"] == "contradiction" for r in records)
+    assert any(r["expected"] == "fails" and r["observed"] == "fails" for r in records)

@@ -51,6 +51,7 @@ from . import scene as scenes
 from .atomic import write_text
 from .engine import Engine
 from .errors import EngineFault, UserError
+from .jsonsafe import plain
 from .ics import common, sedov, sod
 
 # Cheap glasses for the suite: the run kernel (cubic spline at the run's nSmooth), 100
@@ -485,22 +486,6 @@ def get_case(name: str) -> Case:
 
 # ----------------------------------------------------------------------------- judging
 
-def _json_safe(value):
-    if isinstance(value, dict):
-        return {str(k): _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, Path):
-        return str(value)
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    return value
-
-
 def run_case(case: Case, ctx: Context, variants=None) -> list[dict]:
     """Run every variant of ``case`` (or those named in ``variants``); one record each."""
     records = []
@@ -518,7 +503,7 @@ def run_case(case: Case, ctx: Context, variants=None) -> list[dict]:
                   "threshold": case.threshold, "ok": out.observed == variant.expected, "seconds": seconds,
                   "changes": variant.changes, "note": variant.note, "also": out.also, "details": out.details,
                   "figures": [str(Path(p).relative_to(ctx.out_dir)) for p in out.figures]}
-        records.append(_json_safe(record))
+        records.append(plain(record))
         ctx.say(f"{case.name:18s} {variant.name:18s} expected {variant.expected:6s} observed {out.observed:6s} "
                 f"{case.detector} = {_fmt(out.value)} (threshold {_fmt(case.threshold)})  "
                 f"{'ok' if record['ok'] else 'NOT OK'}  {seconds:.1f} s")

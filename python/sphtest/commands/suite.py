@@ -41,8 +41,15 @@ def _parse_max(items) -> dict:
               help="Glass and IC cache [default: $SPHTEST_CACHE, else cache/ beside the results folder].")
 @click.option("--list", "list_only", is_flag=True, help="List the built-in suites (or NAME's cases) and exit.")
 @click.option("--quiet", "-q", is_flag=True, help="Only the summary table (for CI).")
-def command(name, out_dir, cases, maxes, engine, threads, jobs, cache, list_only, quiet):
-    """Run the suite NAME (built in: smoke, convergence, thesis) or FILE.toml end to end.
+@click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="stability: also write the case x variant records to this file.")
+def command(name, out_dir, cases, maxes, engine, threads, jobs, cache, list_only, quiet, json_path):
+    """Run the suite NAME (built in: smoke, convergence, thesis, stability) or FILE.toml end to end.
+
+    `stability` is different: each case is a scene, method variants, a detector
+    and the verdict it must give (the thesis's chapter 4 failures); it writes a
+    case x variant matrix (stability.md/.csv/.json/.png, index.html) and exits 1
+    when any observed verdict differs from the expected one.
 
     Every case runs relax -> ic -> check -> run -> compare (-> analytic) as sphtest
     subprocesses in its own folder <out>/<case>/ (stage logs in logs/), reusing
@@ -64,6 +71,15 @@ def command(name, out_dir, cases, maxes, engine, threads, jobs, cache, list_only
         for key, desc in suite_mod.builtin_suites().items():
             click.echo(f"{key:12s} {desc}")
         return 0
+    if name == "stability":
+        from .. import stability
+
+        if list_only:
+            for case in stability.CASES:
+                click.echo(f"{case.name:24s} {case.title}")
+            return 0
+        return stability.run_stability(out_dir or Path("sphtest-results") / "stability", list(cases) or None,
+                                       json_path, threads or 0, quiet, cache)
     suite = suite_mod.load_suite(name)
     if list_only:
         for case in suite.cases:
