@@ -100,8 +100,10 @@ def sedov_snapshot(scene: dict, t: float, n: int, t_profile: float | None = None
     # What an SPH code would measure of the sharp profile: its kernel average.
     tp = t if t_profile is None else t_profile
     mass = prof["rho"] / n ** dim  # masses carry the exact blast; rho is what SPH would estimate
-    prof["rho"] = score.kernel_smoothed_radial(lambda rr: sol.profile(rr, tp)["rho"], r,
-                                                np.full(len(r), 2.0 / n), dim)
+    grid = np.linspace(0.0, float(r.max()), 600)  # smooth on a radial grid, then interpolate
+    smoothed = score.kernel_smoothed_radial(lambda rr: sol.profile(rr, tp)["rho"], grid,
+                                            np.full(len(grid), 2.0 / n), dim)
+    prof["rho"] = np.interp(r, grid, smoothed)
     u = np.maximum(prof["u"], scene.get("u0", 1e-6))
     direction = (pos - np.stack(centres)[nearest]) / np.maximum(r, 1e-12)[:, None]
     vel = prof["v"][:, None] * direction
