@@ -43,12 +43,15 @@ struct CellList {
   std::vector<int64_t> order() const { return index; }
 };
 
-// Minimum-image separation along each periodic axis. Exactly antisymmetric in i, j.
+// Minimum-image separation along each periodic axis (positions inside the box).
+// Exactly antisymmetric in i, j.
 inline void separation(const double* xi, const double* xj, const double* box, int dim, double* d) {
   for (int k = 0; k < 3; ++k) {
     if (k < dim) {
+      // Branches, not rounding: the same result for |dx| < 3L/2, and cheaper.
       double dx = xi[k] - xj[k];
-      dx -= box[k] * std::nearbyint(dx / box[k]);
+      if (dx > 0.5 * box[k]) dx -= box[k];
+      else if (dx < -0.5 * box[k]) dx += box[k];
       d[k] = dx;
     } else {
       d[k] = 0.0;

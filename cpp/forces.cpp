@@ -14,10 +14,14 @@
 
 namespace sph {
 
-static inline ParticleView view_of(const Particles& p, const Kernel& K, int64_t i) {
-  const double H = p.fball[i], iH = 1.0 / H;
-  return {&p.vpred(i, 0), p.mass[i], p.rho[i], H, p.omega[i], p.pressure[i], p.sound[i], p.u[i],
-          p.balsara[i], iH, K.norm * K.inv_pow(H) * iH};
+// Per-particle kernel factors, computed once per force pass, not once per pair.
+struct KernelFactors {
+  std::vector<double> iH, gradC;
+};
+
+static inline ParticleView view_of(const Particles& p, const KernelFactors& f, int64_t i) {
+  return {&p.vpred(i, 0), p.mass[i], p.rho[i], p.fball[i], p.omega[i], p.pressure[i], p.sound[i], p.u[i],
+          p.balsara[i], f.iH[i], f.gradC[i]};
 }
 
 void build_scatter(Particles& p, const Config& cfg) {
@@ -62,12 +66,20 @@ ForceResult compute_forces(Particles& p, const CellList& cells, const Kernel& K,
   max_nb_rung.assign(n, 0);
   int64_t interactions = 0, updates = 0;
   build_scatter(p, cfg);
+  KernelFactors kf;
+  kf.iH.resize(n);
+  kf.gradC.resize(n);
+#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
+  for (int64_t i = 0; i < n; ++i) {
+    kf.iH[i] = 1.0 / p.fball[i];
+    kf.gradC[i] = K.norm * K.inv_pow(p.fball[i]) * kf.iH[i];
+  }
 #pragma omp parallel reduction(+ : interactions, updates) if (n > PARALLEL_MIN)
   {
 #pragma omp for schedule(dynamic, 64)
     for (int64_t i = 0; i < n; ++i) {
       if (!p.active[i]) continue;
-      const ParticleView a = view_of(p, K, i);
+      const ParticleView a = view_of(p, kf, i);
       const double Hi = p.fball[i];
       double ax = 0, ay = 0, az = 0, du = 0;
       double max_signal = (1.0 + 0.6 * cfg.alpha) * a.c;
@@ -78,7 +90,7 @@ ForceResult compute_forces(Particles& p, const CellList& cells, const Kernel& K,
         separation(&p.pos(i, 0), &p.pos(j, 0), cfg.box, cfg.dim, d);
         const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
         if (r == 0.0) return;  // coincident particles exert no pair force
-        const PairResult pr = interact(K, a, view_of(p, K, j), d, r, s);
+        const PairResult pr = interact(K, a, view_of(p, kf, j), d, r, s);
         ax += pr.acc_coef * d[0];
         ay += pr.acc_coef * d[1];
         az += pr.acc_coef * d[2];

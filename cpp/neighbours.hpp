@@ -60,8 +60,9 @@ inline void for_each_neighbour(const CellList& cells, const Vec3Array& pos, int6
       double d[3];
       for (int k = 0; k < 3; ++k) {
         double dx = xi[k] - xj[k];
-        if (nc.per_pair[k]) dx -= box[k] * std::nearbyint(dx / box[k]);
-        else dx -= nc.shift[k];
+        if (!nc.per_pair[k]) dx -= nc.shift[k];
+        else if (dx > 0.5 * box[k]) dx -= box[k];  // as separation() does
+        else if (dx < -0.5 * box[k]) dx += box[k];
         d[k] = dx;
       }
       const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
