@@ -166,6 +166,31 @@ def radial_shock_radius(r, rho, dr: float, rho_ambient: float, r_max: float | No
     return outer_crossing(centres, mean, level), peak
 
 
+def peak_position(xc, q) -> tuple[float, float]:
+    """Position and value of a binned profile's maximum, refined by a parabola through
+    the largest bin and its two neighbours (sub-bin accuracy). NaN bins are ignored."""
+    q = np.asarray(q, dtype=float)
+    if not np.any(np.isfinite(q)):
+        return math.nan, math.nan
+    k = int(np.nanargmax(q))
+    if 0 < k < len(q) - 1 and np.all(np.isfinite(q[k - 1:k + 2])):
+        a, b, c = q[k - 1], q[k], q[k + 1]
+        denom = a - 2.0 * b + c
+        if denom < 0:
+            shift = 0.5 * (a - c) / denom
+            return float(xc[k] + shift * (xc[k + 1] - xc[k])), float(b - 0.25 * (a - c) * shift)
+    return float(xc[k]), float(q[k])
+
+
+def radial_peak_radius(r, rho, dr: float, r_max: float | None = None) -> tuple[float, float]:
+    """Shock radius as the position of the binned density peak (bins ``dr`` wide)."""
+    r = np.asarray(r, dtype=float)
+    r_max = float(r.max()) if r_max is None else r_max
+    nb = max(int(math.ceil(r_max / dr)), 2)
+    centres, count, mean, _ = binned(r, rho, np.arange(nb + 1) * dr)
+    return peak_position(centres, mean)
+
+
 # ------------------------------------------------------------------ detectors
 
 def sphericity(pos, rho, centre, box, dim=None, n_directions=None, rho_ambient=None,

@@ -451,10 +451,14 @@ def score_sedov(p: Particles, scene: dict, t: float) -> Score:
     support = np.where(count_h > 0, mean_h, 2.0 * h0)
     smoothed = kernel_smoothed_radial(lambda rr: sol.profile(rr, t)["rho"], centres_s, support, dim)
     smooth_peak = float(np.max(smoothed))
-    smooth_radius = detectors.outer_crossing(centres_s, smoothed, rho0 + 0.5 * (smooth_peak - rho0))
-    metrics["shock_radius"] = run_radius
+    smooth_front = detectors.outer_crossing(centres_s, smoothed, rho0 + 0.5 * (smooth_peak - rho0))
+    # Headline estimator: the binned density peak (sub-bin), on the run and on the
+    # smoothed exact blast. The half-peak front is kept as a second opinion.
+    run_peak_r, _ = detectors.radial_peak_radius(r_in, rho_in, dr, r_max)
+    smooth_peak_r, _ = detectors.peak_position(centres_s, smoothed)
+    metrics["shock_radius"] = run_peak_r
     metrics["shock_radius_exact"] = r_s
-    ratio = run_radius / smooth_radius if math.isfinite(run_radius) and smooth_radius > 0 else math.nan
+    ratio = run_peak_r / smooth_peak_r if math.isfinite(run_peak_r) and smooth_peak_r > 0 else math.nan
     metrics["shock_radius_ratio"] = ratio
     metrics["shock_radius_err"] = ratio - 1.0
 
@@ -471,7 +475,9 @@ def score_sedov(p: Particles, scene: dict, t: float) -> Score:
     metrics["peak_compression_err"] = run_peak / rho0 / strong - 1.0
 
     details = {"h0": h0, "h0_from": h_source, "bin_width": dr, "r_max": r_max,
-               "shock_radius_exact_sampled": ref_radius, "shock_radius_exact_smoothed": smooth_radius,
+               "shock_radius_exact_sampled": ref_radius, "shock_peak_exact_smoothed": smooth_peak_r,
+               "shock_front": run_radius, "shock_front_exact_smoothed": smooth_front,
+               "shock_front_ratio": run_radius / smooth_front if smooth_front > 0 else None,
                "strong_shock_compression": strong,
                # The binned peak of the exact density at the same particles: the binning's share.
                "peak_compression_exact_sampled": ref_peak / rho0,
@@ -500,7 +506,7 @@ def score_sedov(p: Particles, scene: dict, t: float) -> Score:
     line_r = np.linspace(0.0, r_max, 1500)
     profile = {"r": r_in, "rho": rho_in, "rho_exact": rho_exact, "centres": centres, "mean": mean, "std": std,
                "line_r": line_r, "line_rho": sol.profile(line_r, t)["rho"], "r_s": r_s,
-               "measured_radius": run_radius, "rho0": rho0, "pos": p.pos, "all_rho": p.rho,
+               "measured_radius": run_peak_r, "rho0": rho0, "pos": p.pos, "all_rho": p.rho,
                "centre": scene["centre"], "h0": h0, "dim": dim}
     return Score("sedov", t, {k: _finite_or_none(v) for k, v in metrics.items()}, details, profile)
 
