@@ -192,7 +192,8 @@ def measure_in_subprocess(kind: str, size: int, n_smooth, threads: int, *, steps
            "--threads", str(threads), "--steps", str(steps), "--repeats", str(repeats), "--warmup", str(warmup),
            "--json", "-"]
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT / "python"), env.get("PYTHONPATH")]))
+    import sphtest  # the child runs the sphtest this process runs
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(Path(sphtest.__file__).resolve().parents[1]), env.get("PYTHONPATH")]))
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
     if proc.returncode != 0:
         return {"scene": case_name(kind, size, n_smooth), "threads": threads,
@@ -245,7 +246,6 @@ def main(argv=None):
     if args.json_out == "-":
         sys.stdout.write(text)
     else:
-        sys.path.insert(0, str(ROOT / "python"))
         from sphtest import atomic
         Path(args.json_out).parent.mkdir(parents=True, exist_ok=True)
         atomic.write_text(args.json_out, text)

@@ -30,9 +30,12 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-for p in (str(HERE), str(ROOT / "python")):
-    if p not in sys.path:
-        sys.path.insert(0, p)
+if str(HERE) not in sys.path:
+    sys.path.insert(0, str(HERE))
+try:  # an installed sphtest wins; else this checkout's (engine built in place)
+    import sphtest  # noqa: F401
+except ImportError:
+    sys.path.insert(0, str(ROOT / "python"))
 
 import engine_throughput as et  # noqa: E402
 import scenes  # noqa: E402

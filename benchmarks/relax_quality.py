@@ -21,7 +21,10 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "python"))
+try:  # an installed sphtest wins; else this checkout's (engine built in place)
+    import sphtest  # noqa: F401
+except ImportError:
+    sys.path.insert(0, str(ROOT / "python"))
 
 from sphtest import atomic, glass as G, tipsy  # noqa: E402
 from sphtest.glass_quality import measure_density, noise, quality  # noqa: E402

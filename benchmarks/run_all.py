@@ -23,9 +23,12 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-for p in (str(HERE), str(ROOT / "python")):
-    if p not in sys.path:
-        sys.path.insert(0, p)
+if str(HERE) not in sys.path:
+    sys.path.insert(0, str(HERE))
+try:  # an installed sphtest wins; else this checkout's (engine built in place)
+    import sphtest  # noqa: F401
+except ImportError:
+    sys.path.insert(0, str(ROOT / "python"))
 
 import engine_throughput as et  # noqa: E402
 import scenes  # noqa: E402
@@ -72,7 +75,8 @@ def pipeline_cost(threads: int = 0, steps: int = 2) -> dict:
         prefix = Path(tmp) / "tube"
         common.write_ic(prefix, scene.ic)
         env = dict(os.environ)
-        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT / "python"), env.get("PYTHONPATH")]))
+        import sphtest  # the child runs the sphtest this process runs
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(Path(sphtest.__file__).resolve().parents[1]), env.get("PYTHONPATH")]))
         cmd = [sys.executable, "-m", "sphtest.cli", "run", "tube.par", "--set", f"nSteps={steps}",
                "--set", f"iOutInterval={steps}", "--threads", str(threads), "--quiet"]
         load_before = et.load_average()

@@ -24,7 +24,9 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT / "python") not in sys.path:
+try:  # an installed sphtest wins; else this checkout's (engine built in place)
+    import sphtest  # noqa: F401
+except ImportError:
     sys.path.insert(0, str(ROOT / "python"))
 
 from sphtest import glass  # noqa: E402

@@ -28,3 +28,14 @@ def thesis_dir(shared_dir) -> Path:
 @pytest.fixture(scope="session")
 def pkdgrav_tables(shared_dir) -> Path:
     return shared_dir / "fixtures" / "pkdgrav3"
+
+
+def sphtest_env(**extra) -> dict:
+    """Environment for a `python -m sphtest.cli` child: the sphtest this test imported
+    (installed, or a source tree with the engine built in place) first on the path."""
+    import sphtest
+
+    root = str(Path(sphtest.__file__).resolve().parents[1])
+    env = dict(os.environ, **extra)
+    env["PYTHONPATH"] = os.pathsep.join([root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
+    return env

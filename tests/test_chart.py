@@ -7,16 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import sphtest_env
 
 from sphtest import chart
 from sphtest.errors import UserError
 
 def _env():
-    """This checkout's sphtest first on the path (the CLI runs in other folders)."""
-    root = str(Path(__file__).resolve().parents[1] / "python")
-    return dict(os.environ, PYTHONPATH=os.pathsep.join([root, os.environ.get("PYTHONPATH", "")]))
-
-
+    return sphtest_env()
 
 def test_pareto_front_keeps_exactly_the_non_dominated_points():
     cost = [1.0, 2.0, 3.0, 4.0, 2.5, 5.0, 1.5]

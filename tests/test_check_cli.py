@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import pytest
+from conftest import sphtest_env
 
 from sphtest import params
 from sphtest.cli import main
@@ -93,7 +94,7 @@ def test_subprocess_refuses_malicious_file_and_runs_nothing(tmp_path):
     marker = tmp_path / "X"
     path = tmp_path / "evil.par"
     path.write_text(f'nSteps = 1\nimport os\nos.system("touch {marker}")\n', "utf-8")
-    env = dict(os.environ, PYTHONPATH=os.path.join(REPO, "python"))
+    env = sphtest_env()
     done = subprocess.run([sys.executable, "-m", "sphtest.cli", "check", str(path), "--json"],
                           capture_output=True, text=True, env=env, cwd=tmp_path, timeout=60)
     assert done.returncode == 2 and done.stdout == ""
@@ -106,7 +107,7 @@ def test_subprocess_json_for_a_3_3_file(tmp_path):
     path = tmp_path / "new.par"
     path.write_text("from PKDGRAV import HYDRO_MODEL\nhydro_model = HYDRO_MODEL.SPH\ndPeriod = [1, 0.125, 0.125]\n"
                     "bDoGravity = 0\nachInFile = 'ic.tipsy'\nnSteps = 10\n", "utf-8")
-    env = dict(os.environ, PYTHONPATH=os.path.join(REPO, "python"))
+    env = sphtest_env()
     done = subprocess.run([sys.executable, "-m", "sphtest.cli", "check", str(path), "-n", "0", "--json"],
                           capture_output=True, text=True, env=env, timeout=60)
     assert done.returncode == 0, done.stderr

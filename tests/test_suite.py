@@ -8,16 +8,13 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import sphtest_env
 
 from sphtest import suite
 from sphtest.errors import UserError
 
 def _env():
-    """This checkout's sphtest first on the path (the CLI runs in other folders)."""
-    root = str(Path(__file__).resolve().parents[1] / "python")
-    return dict(os.environ, PYTHONPATH=os.pathsep.join([root, os.environ.get("PYTHONPATH", "")]))
-
-
+    return sphtest_env()
 
 def _write(tmp_path, text, name="s.toml"):
     path = tmp_path / name

@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import sphtest_env
 
 from sphtest import sweep
 from sphtest.errors import UserError
@@ -29,11 +30,7 @@ nSmooth = {nsmooth}
 """
 
 def _env():
-    """This checkout's sphtest first on the path (the CLI runs in other folders)."""
-    root = str(Path(__file__).resolve().parents[1] / "python")
-    return dict(os.environ, PYTHONPATH=os.pathsep.join([root, os.environ.get("PYTHONPATH", "")]))
-
-
+    return sphtest_env()
 
 def _sweep_file(tmp_path, nsmooth="[4, 6]", extra=""):
     path = tmp_path / "tiny.toml"
