@@ -40,7 +40,8 @@ CI_GLASS_2D = {"kernel": 1, "n_smooth": 20.0, "steps": 100}
 # The thesis's viscosity (alpha 1.5, beta 3) and nSmooth 32 are kept by the
 # `thesis` presets. The others use what measured best here: in 1D the cubic
 # spline with nSmooth 4 (h = dx) and alpha 1, beta 2 halve the Sod error of
-# nSmooth 5 with alpha 1.5, beta 3 (L1(rho)/rho_L 0.0015 against 0.0067 at 640 + 80).
+# nSmooth 5 with alpha 1.5, beta 3 (L1(rho)/rho_L 0.0014 against 0.0031 at 640 + 80,
+# benchmarks/sod1d_accuracy.py).
 SOD_1D_RUN = {"nSmooth": 4, "dConstAlpha": 1.0, "dConstBeta": 2.0}
 
 # The thesis's energy makes small blasts in 1D and 2D (r_s = 0.063 and 0.11 at
