@@ -86,8 +86,20 @@ void CellList::build(const Vec3Array& pos, int dim_, const double* box_, double 
 }
 
 void CellList::set_hmax(const ScalarArray& fball) {
-  hmax.assign(ncells(), 0.0);
+  const int64_t nc = ncells();
+  hmax.assign(nc, 0.0);
   for (int64_t i = 0; i < (int64_t)cell_of.size(); ++i) hmax[cell_of[i]] = std::max(hmax[cell_of[i]], fball[i]);
+  // A cell's supports reach every cell within its hmax: spread the maximum there,
+  // so a scatter search looks as far as the supports around it need, not as far
+  // as the largest support anywhere (a hot Sedov centre, the thin side of a tube).
+  reach.assign(nc, 0.0);
+  std::vector<Near> near;
+  for (int64_t c = 0; c < nc; ++c) {
+    if (hmax[c] <= 0) continue;
+    const int cc[3] = {(int)(c % ncell[0]), (int)((c / ncell[0]) % ncell[1]), (int)(c / ((int64_t)ncell[0] * ncell[1]))};
+    cells_near(cc, hmax[c], near);
+    for (const Near& n : near) reach[n.cell] = std::max(reach[n.cell], hmax[c]);
+  }
 }
 
 void CellList::cells_near(const int* c, double radius, std::vector<Near>& out) const {

@@ -18,15 +18,15 @@ struct NeighbourScratch {
   std::vector<CellList::Near> cells;
 };
 
-// With scatter = true the search is for pairs with r < max(radius, H_j): a cell
-// is skipped only when out of reach of both radius and its own largest H_j
-// (CellList::hmax), so `reach` (the largest H_j anywhere) costs little.
+// With scatter = true the search is for pairs with r < max(radius, H_j): it looks
+// as far as the supports around i reach (CellList::reach) and skips a cell only
+// when out of reach of both radius and the cell's own largest H_j (CellList::hmax).
 template <bool scatter = false, typename Fn>
 inline void for_each_neighbour(const CellList& cells, const Vec3Array& pos, int64_t i, double radius,
-                               NeighbourScratch& scratch, Fn&& fn, double reach = 0.0) {
-  const double search = scatter ? std::max(radius, reach) : radius;
+                               NeighbourScratch& scratch, Fn&& fn) {
   int c[3];
   cells.coords_of(&pos(i, 0), c);
+  const double search = scatter ? std::max(radius, cells.reach[cells.cell_index(c[0], c[1], c[2])]) : radius;
   int key[6] = {c[0], c[1], c[2], 0, 0, 0};
   for (int k = 0; k < cells.dim; ++k) key[3 + k] = (int)std::ceil(search / cells.width[k]);
   bool same = scratch.owner == &cells;

@@ -74,13 +74,14 @@ Simulation::Simulation(const Vec3Array& pos, const Vec3Array& vel, const ScalarA
 
 double Simulation::max_fball() const { return p_.fball.maxCoeff(); }
 
-// Cells as wide as a typical support (the median fBall): particles with larger
+// Cells as wide as the density search around a typical support (1.1 x the median
+// fBall, the first gather radius), so it walks 27 cells: particles with larger
 // supports walk more cells, and scatter searches skip cells by their largest H.
 void Simulation::rebuild_cells() {
   std::vector<double> h(p_.fball.data(), p_.fball.data() + p_.size());
   auto mid = h.begin() + h.size() / 2;
   std::nth_element(h.begin(), mid, h.end());
-  cells_.build(p_.pos, cfg_.dim, cfg_.box, *mid);
+  cells_.build(p_.pos, cfg_.dim, cfg_.box, 1.1 * *mid);
   cells_.set_hmax(p_.fball);
 }
 
@@ -273,7 +274,6 @@ StepStats Simulation::step(double dDelta) {
     } else {
       std::fill(p_.needs_density.begin(), p_.needs_density.end(), 0);
       rebuild_cells();
-      const double hmax = max_fball();
 #pragma omp parallel if (n > PARALLEL_MIN)
       {
         NeighbourScratch scratch;
@@ -287,7 +287,7 @@ StepStats Simulation::step(double dDelta) {
 #pragma omp atomic write
               p_.needs_density[j] = 1;
             }
-          }, hmax);
+          });
         }
       }
     }
