@@ -36,6 +36,12 @@ struct Candidate {
   double d[3];
 };
 
+// Mass-weighted sums of one particle's density pass.
+struct Sums {
+  double rho = 0, drho = 0, dv = 0, cv[3] = {0, 0, 0};
+  int64_t count = 0;
+};
+
 double half_min_box(const Config& cfg) {
   double m = cfg.box[0];
   for (int k = 1; k < cfg.dim; ++k) m = std::min(m, cfg.box[k]);
@@ -74,13 +80,33 @@ DensityResult compute_density(Particles& p, const CellList& cells, const Kernel&
       };
       // Supports change little between steps: gather a little beyond, regather if H grows past it.
       gather(std::min(1.1 * H, H_cap));
+      const double* vi = &p.vpred(i, 0);
+      Sums fused;
+      auto accumulate = [&](Sums& acc, const Candidate& c, double w, double dw, double q, double C, double iH) {
+        const double m = p.mass[c.j];
+        acc.rho += m * C * w;
+        acc.drho -= m * C * iH * (dim * w + q * dw);
+        ++acc.count;
+        if (c.r > 0) {
+          const double g = C * iH * dw / c.r;  // grad_i W = g * d
+          const double* vj = &p.vpred(c.j, 0);
+          const double dvx = vj[0] - vi[0], dvy = vj[1] - vi[1], dvz = vj[2] - vi[2];
+          acc.dv += m * g * (dvx * c.d[0] + dvy * c.d[1] + dvz * c.d[2]);
+          acc.cv[0] += m * g * (dvy * c.d[2] - dvz * c.d[1]);
+          acc.cv[1] += m * g * (dvz * c.d[0] - dvx * c.d[2]);
+          acc.cv[2] += m * g * (dvx * c.d[1] - dvy * c.d[0]);
+        }
+      };
       double lo = 0.0, hi = 0.0;  // bracket: f(lo) < 0 < f(hi) once set (0 = unset)
       bool too_large = false, converged = false;
       int it = 0;
       for (; it < 200; ++it) {
-        // sum_j W and sum_j dW/dH with the H-dependent factors taken out of the loop.
+        // sum_j W and sum_j dW/dH with the H-dependent factors taken out of the loop,
+        // and the density sums with the same kernel values: when this H converges
+        // (after the first step, mostly at once) no second pass is needed.
         const double iH = 1.0 / H, C = K.norm * K.inv_pow(H);
         double sw = 0.0, sdq = 0.0;
+        fused = {};
         for (const Candidate& c : cand) {
           if (c.r < H) {
             const double q = c.r * iH;
@@ -88,6 +114,7 @@ DensityResult compute_density(Particles& p, const CellList& cells, const Kernel&
             kernel_w_dw(K.type, q, w, dw);
             sw += w;
             sdq += dim * w + q * dw;
+            accumulate(fused, c, w, dw, q, C, iH);
           }
         }
         const double sum_w = C * sw, sum_dw = -C * iH * sdq;
@@ -133,30 +160,22 @@ DensityResult compute_density(Particles& p, const CellList& cells, const Kernel&
       }
       p.fball[i] = H;
       p.too_large[i] = too_large;
-      // Density, grad-h term, velocity divergence and curl at the converged H.
-      double rho = 0.0, drho = 0.0, dv = 0.0, cv[3] = {0, 0, 0};
-      int64_t count = 0;
-      const double* vi = &p.vpred(i, 0);
-      const double iH = 1.0 / H, C = K.norm * K.inv_pow(H);
-      for (const Candidate& c : cand) {
-        if (c.r >= H) continue;
-        const double m = p.mass[c.j];
-        const double q = c.r * iH;
-        double w, dw;
-        kernel_w_dw(K.type, q, w, dw);
-        rho += m * C * w;
-        drho -= m * C * iH * (dim * w + q * dw);
-        ++count;
-        if (c.r > 0) {
-          const double g = C * iH * dw / c.r;  // grad_i W = g * d
-          const double* vj = &p.vpred(c.j, 0);
-          const double dvx = vj[0] - vi[0], dvy = vj[1] - vi[1], dvz = vj[2] - vi[2];
-          dv += m * g * (dvx * c.d[0] + dvy * c.d[1] + dvz * c.d[2]);
-          cv[0] += m * g * (dvy * c.d[2] - dvz * c.d[1]);
-          cv[1] += m * g * (dvz * c.d[0] - dvx * c.d[2]);
-          cv[2] += m * g * (dvx * c.d[1] - dvy * c.d[0]);
+      // Density, grad-h term, velocity divergence and curl at the final H (fused
+      // into the last Newton pass when it converged there).
+      if (!converged) {
+        const double iH = 1.0 / H, C = K.norm * K.inv_pow(H);
+        fused = {};
+        for (const Candidate& c : cand) {
+          if (c.r >= H) continue;
+          const double q = c.r * iH;
+          double w, dw;
+          kernel_w_dw(K.type, q, w, dw);
+          accumulate(fused, c, w, dw, q, C, iH);
         }
       }
+      const double rho = fused.rho, drho = fused.drho, dv = fused.dv;
+      const double* cv = fused.cv;
+      const int64_t count = fused.count;
       interactions += count;
       std::vector<uint32_t>& list = p.gather[i];
       list.clear();
