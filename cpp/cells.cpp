@@ -15,6 +15,7 @@ void Particles::resize(int64_t n) {
   for (int64_t i = 0; i < n; ++i) iorder[i] = i;
   active.assign(n, 1); needs_density.assign(n, 1); too_large.assign(n, 0);
   gather.assign(n, {});
+  gather_valid = false;
 }
 
 template <typename A>
@@ -40,7 +41,12 @@ void Particles::permute(const std::vector<int64_t>& perm) {
   permute_rows(rung, perm);
   permute_rows(iorder, perm);
   permute_vec(active, perm); permute_vec(needs_density, perm); permute_vec(too_large, perm);
-  for (auto& list : gather) list.clear();  // indices refer to the old order
+  // Gather lists move with their particles and are renumbered to the new order.
+  std::vector<uint32_t> new_index(perm.size());
+  for (size_t k = 0; k < perm.size(); ++k) new_index[perm[k]] = (uint32_t)k;
+  permute_vec(gather, perm);
+  for (auto& list : gather)
+    for (uint32_t& j : list) j = new_index[j];
   scatter.clear();
   scatter_start.assign(perm.size() + 1, 0);
 }

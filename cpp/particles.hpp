@@ -26,8 +26,9 @@ struct Particles {
   std::vector<uint8_t> active, needs_density, too_large;
   // Neighbour lists of the current substep: gather[i] = every j with r_ij < H_i
   // (self included), filled by the density pass; scatter holds, for active i,
-  // the j with H_i <= r_ij < H_j (CSR, sorted by j). Invalid after a re-sort.
+  // the j with H_i <= r_ij < H_j (CSR, sorted by j). A re-sort renumbers gather lists, clears scatter.
   std::vector<std::vector<uint32_t>> gather;
+  bool gather_valid = false;  // every particle's gather list is current (a full density pass)
   std::vector<int64_t> scatter_start;
   std::vector<uint32_t> scatter;
 

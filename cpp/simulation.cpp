@@ -119,6 +119,7 @@ void Simulation::density_pass(const char* when) {
   rebuild_cells();
   DensityResult res = sph::compute_density(p_, cells_, kernel_, cfg_, eos_);
   cells_.set_hmax(p_.fball);  // supports changed: scatter searches must see the new ones
+  p_.gather_valid = std::all_of(p_.needs_density.begin(), p_.needs_density.end(), [](uint8_t x) { return x != 0; });
   density_interactions += res.interactions;
   if (res.failed >= 0) fault(res.failed, res.failure);
   for (int64_t i = 0; i < p_.size(); ++i) {
@@ -170,6 +171,7 @@ void Simulation::restore(double time, int64_t steps) {
   time_ = time;
   steps_ = steps;
   ent_ready_ = density_ready_ = forces_ready_ = true;
+  p_.gather_valid = false;  // lists are not checkpointed: the limiter searches instead
   rebuild_cells();
 }
 

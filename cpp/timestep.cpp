@@ -41,8 +41,14 @@ int64_t limit_rungs(Particles& p, const CellList& cells, const Config& cfg) {
 #pragma omp for schedule(dynamic, 64)
       for (int64_t i = 0; i < n; ++i) {
         int r = p.rung[i];
-        for_each_neighbour(cells, p.pos, i, p.fball[i], scratch,
-                           [&](int64_t j, const double*, double) { r = std::max(r, (int)p.rung[j] - 2); });
+        if (p.gather_valid) {  // the density pass's lists: no search
+          for (uint32_t j : p.gather[i]) r = std::max(r, (int)p.rung[j] - 2);
+        } else {  // the same neighbours (r < H_i, tested as the density pass tests it) by a search
+          const double H = p.fball[i];
+          for_each_neighbour(cells, p.pos, i, H, scratch, [&](int64_t j, const double*, double r2) {
+            if (std::sqrt(r2) < H) r = std::max(r, (int)p.rung[j] - 2);
+          });
+        }
         next[i] = r;
         if (r > p.rung[i]) ++raised;
       }
