@@ -59,8 +59,8 @@ void build_scatter(Particles& p, const Config& cfg) {
   for (size_t k = 0; k < all.size(); ++k) p.scatter[k] = all[k].second;
 }
 
-ForceResult compute_forces(Particles& p, const CellList& cells, const Kernel& K, const Config& cfg,
-                           const IdealGas& eos, double max_fball, std::vector<int>& max_nb_rung) {
+ForceResult compute_forces(Particles& p, const Kernel& K, const Config& cfg, const IdealGas& eos,
+                           std::vector<int>& max_nb_rung) {
   const int64_t n = p.size();
   const PairSettings s{cfg.alpha, cfg.beta, cfg.conductivity, cfg.balsara, cfg.isentropic, cfg.pkdgrav_steps};
   max_nb_rung.assign(n, 0);

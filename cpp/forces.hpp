@@ -1,5 +1,6 @@
 // Accelerations, d(ent)/dt and the per-particle time-step estimates for the
-// active particles, gathering every neighbour with r < max(H_i, H_j).
+// active particles, over every neighbour with r < max(H_i, H_j): the density
+// pass's gather lists plus their transpose (scatter).
 #pragma once
 #include <cstdint>
 
@@ -21,7 +22,7 @@ void build_scatter(Particles& p, const Config& cfg);
 
 // Fills acc, dent, dt_courant, dt_accel of active particles; max_nb_rung gets
 // the largest rung among each active particle's neighbours (for the limiter).
-ForceResult compute_forces(Particles& p, const CellList& cells, const Kernel& K, const Config& cfg,
-                           const IdealGas& eos, double max_fball, std::vector<int>& max_nb_rung);
+ForceResult compute_forces(Particles& p, const Kernel& K, const Config& cfg, const IdealGas& eos,
+                           std::vector<int>& max_nb_rung);
 
 }  // namespace sph

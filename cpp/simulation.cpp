@@ -72,8 +72,6 @@ Simulation::Simulation(const Vec3Array& pos, const Vec3Array& vel, const ScalarA
   sort_by_cell();
 }
 
-double Simulation::max_fball() const { return p_.fball.maxCoeff(); }
-
 // Cells as wide as the density search around a typical support (1.1 x the median
 // fBall, the first gather radius), so it walks 27 cells: particles with larger
 // supports walk more cells, and scatter searches skip cells by their largest H.
@@ -177,7 +175,7 @@ void Simulation::restore(double time, int64_t steps) {
 
 void Simulation::force_pass(const char* when) {
   phase_ = when;
-  ForceResult res = sph::compute_forces(p_, cells_, kernel_, cfg_, eos_, max_fball(), nb_rung_);
+  ForceResult res = sph::compute_forces(p_, kernel_, cfg_, eos_, nb_rung_);
   force_interactions += res.interactions;
   particle_updates += res.updates;
   for (int64_t i = 0; i < p_.size(); ++i) {
@@ -346,7 +344,6 @@ StepStats Simulation::step(double dDelta) {
     ++st.substeps;
   }
   ++steps_;
-  last_delta_ = dDelta;
   st.time = time_;
   int rmax = 0;
   for (int64_t i = 0; i < n; ++i) rmax = std::max(rmax, (int)saved_.rung[i]);

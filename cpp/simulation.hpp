@@ -54,10 +54,8 @@ class Simulation {
   void density_pass(const char* when);
   void force_pass(const char* when);
   void wrap_and_check_drift(double dt);
-  void check_finite(const char* when);
   void restore_and_throw(const std::string& msg);
   void sort_by_cell();
-  double max_fball() const;
   [[noreturn]] void fault(int64_t i, const std::string& what);
 
   Config cfg_;
@@ -71,7 +69,6 @@ class Simulation {
   int64_t steps_ = 0;
   bool forces_ready_ = false, density_ready_ = false;
   bool ent_ready_ = false;
-  double last_delta_ = 0;
   const char* phase_ = "";
 };
 
