@@ -244,12 +244,15 @@ StepStats Simulation::step(double dDelta) {
   int64_t T = 0;
   while (T < Tend) {
     // Opening kicks of the particles whose step starts now (damping first, as pkdgrav3).
-    int64_t Tn = Tend;
-#pragma omp parallel for schedule(static) reduction(min : Tn) if (n > PARALLEL_MIN)
+    int64_t Tn = Tend, shortest = Tend, longest = 0;  // next sync; particle steps begun now
+#pragma omp parallel for schedule(static) reduction(min : Tn, shortest) reduction(max : longest) \
+    if (n > PARALLEL_MIN)
     for (int64_t i = 0; i < n; ++i) {
       Tn = std::min(Tn, t_end[i]);
       if (!opening[i]) continue;
       opening[i] = 0;
+      shortest = std::min(shortest, t_end[i] - t_start[i]);
+      longest = std::max(longest, t_end[i] - t_start[i]);
       const double half = 0.5 * ticks_to_time(t_end[i] - t_start[i]);
       if (damp_rate > 0) p_.vel.row(i) *= std::exp(-damp_rate * half);
       p_.vpred.row(i) = p_.vel.row(i);
@@ -258,8 +261,10 @@ StepStats Simulation::step(double dDelta) {
       p_.ent[i] += p_.dent[i] * half;
     }
     const double delta = ticks_to_time(Tn - T);
-    st.dt_min = std::min(st.dt_min, delta);
-    st.dt_max = std::max(st.dt_max, delta);
+    if (longest > 0) {
+      st.dt_min = std::min(st.dt_min, ticks_to_time(shortest));
+      st.dt_max = std::max(st.dt_max, ticks_to_time(longest));
+    }
     phase_ = "drift";
     wrap_and_check_drift(delta);
     time_ = saved_time_ + ticks_to_time(Tn);
