@@ -28,7 +28,8 @@ pre { background: #f7f7f7; padding: 0.5em; overflow-x: auto; }
 """
 
 
-def _cell(value) -> str:
+def format_cell(value) -> str:
+    """A table value for people: 4 significant digits, n/a for None and non-finite."""
     if value is None:
         return "n/a"
     if isinstance(value, bool):
@@ -60,7 +61,7 @@ def table(rows: list[dict], columns: list[str] | None = None, status_column: str
         for c in columns:
             value = row.get(c)
             kind = ' class="text"' if isinstance(value, str) else ""
-            cells.append(f"<td{kind}>{html.escape(_cell(value))}</td>")
+            cells.append(f"<td{kind}>{html.escape(format_cell(value))}</td>")
         body.append(f"<tr{cls}>{''.join(cells)}</tr>")
     return f"<table><tr>{head}</tr>{''.join(body)}</table>"
 

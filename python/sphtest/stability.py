@@ -52,6 +52,7 @@ from .atomic import write_text
 from .engine import Engine
 from .errors import EngineFault, UserError
 from .jsonsafe import plain
+from .report_html import format_cell
 from .ics import common, sedov, sod
 
 # Cheap glasses for the suite: the run kernel (cubic spline at the run's nSmooth), 100
@@ -505,25 +506,15 @@ def run_case(case: Case, ctx: Context, variants=None) -> list[dict]:
                   "figures": [str(Path(p).relative_to(ctx.out_dir)) for p in out.figures]}
         records.append(plain(record))
         ctx.say(f"{case.name:18s} {variant.name:18s} expected {variant.expected:6s} observed {out.observed:6s} "
-                f"{case.detector} = {_fmt(out.value)} (threshold {_fmt(case.threshold)})  "
+                f"{case.detector} = {format_cell(out.value)} (threshold {format_cell(case.threshold)})  "
                 f"{'ok' if record['ok'] else 'NOT OK'}  {seconds:.1f} s")
     return records
 
 
 # ----------------------------------------------------------------------------- reports
 
-def _fmt(value) -> str:
-    if value is None:
-        return "n/a"
-    if isinstance(value, bool):
-        return str(value).lower()
-    if isinstance(value, float):
-        return f"{value:.4g}" if math.isfinite(value) else "n/a"
-    return str(value)
-
-
 def _also_text(also: dict) -> str:
-    return ", ".join(f"{k}={_fmt(v)}" for k, v in also.items() if k != "ic_seconds" and v is not None)
+    return ", ".join(f"{k}={format_cell(v)}" for k, v in also.items() if k != "ic_seconds" and v is not None)
 
 
 def table_rows(records: list[dict]) -> list[dict]:
@@ -536,7 +527,7 @@ def markdown(records: list[dict]) -> str:
     cols = list(RECORD_KEYS) + ["also"]
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for row in table_rows(records):
-        cells = [_fmt(row[c]) if c != "seconds" else f"{row[c]:.2f}" for c in cols]
+        cells = [format_cell(row[c]) if c != "seconds" else f"{row[c]:.2f}" for c in cols]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -553,8 +544,8 @@ def csv_text(records: list[dict]) -> str:
 
 def plain_table(records: list[dict]) -> str:
     """The matrix for a terminal."""
-    rows = [[r["case"], r["variant"], r["expected"], r["observed"], r["detector"], _fmt(r["value"]),
-             _fmt(r["threshold"]), "ok" if r["ok"] else "NOT OK", f"{r['seconds']:.1f}"] for r in records]
+    rows = [[r["case"], r["variant"], r["expected"], r["observed"], r["detector"], format_cell(r["value"]),
+             format_cell(r["threshold"]), "ok" if r["ok"] else "NOT OK", f"{r['seconds']:.1f}"] for r in records]
     head = ["case", "variant", "expected", "observed", "detector", "value", "threshold", "ok", "s"]
     widths = [max(len(str(x)) for x in col) for col in zip(head, *rows)]
     fmt = "  ".join(f"{{:{w}}}" for w in widths)
@@ -588,7 +579,7 @@ def write_reports(records: list[dict], out_dir: Path, json_path=None) -> dict:
         mine = [r for r in records if r["case"] == case.name]
         if not mine:
             continue
-        blocks = [report_html.text(f"{case.title}. Detector: {case.detector}, threshold {_fmt(case.threshold)}."
+        blocks = [report_html.text(f"{case.title}. Detector: {case.detector}, threshold {format_cell(case.threshold)}."
                                    + (f" Thesis {case.thesis}." if case.thesis else ""))]
         for r in mine:
             blocks.append(report_html.text(f"{r['variant']} (expected {r['expected']}, observed {r['observed']}): "
