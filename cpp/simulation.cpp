@@ -99,22 +99,17 @@ void Simulation::sort_by_cell() {
 
 void Simulation::restore_and_throw(const std::string& msg) {
   if (saved_.size() == p_.size()) {
-    p_.pos = saved_.pos; p_.vel = saved_.vel; p_.acc = saved_.acc; p_.vpred = saved_.vpred;
-    p_.mass = saved_.mass; p_.ent = saved_.ent; p_.entpred = saved_.entpred; p_.dent = saved_.dent;
-    p_.u = saved_.u; p_.rho = saved_.rho; p_.fball = saved_.fball; p_.omega = saved_.omega;
-    p_.pressure = saved_.pressure; p_.sound = saved_.sound; p_.divv = saved_.divv;
-    p_.curlv = saved_.curlv; p_.balsara = saved_.balsara; p_.dt_courant = saved_.dt_courant;
-    p_.dt_accel = saved_.dt_accel; p_.rung = saved_.rung; p_.iorder = saved_.iorder;
-    p_.active = saved_.active; p_.needs_density = saved_.needs_density; p_.too_large = saved_.too_large;
+    // Same sizes, so every array is copied into its existing buffer: numpy views stay valid.
+    p_ = saved_;
     time_ = saved_time_;
     rebuild_cells();
   }
   throw SimulationFault(msg);
 }
 
-void Simulation::density_pass(const char* when) {
+void Simulation::density_pass(const char* when, bool cells_current) {
   phase_ = when;
-  rebuild_cells();
+  if (!cells_current) rebuild_cells();
   DensityResult res = sph::compute_density(p_, cells_, kernel_, cfg_, eos_);
   cells_.set_hmax(p_.fball);  // supports changed: scatter searches must see the new ones
   p_.gather_valid = std::all_of(p_.needs_density.begin(), p_.needs_density.end(), [](uint8_t x) { return x != 0; });
@@ -296,7 +291,7 @@ StepStats Simulation::step(double dDelta) {
         }
       }
     }
-    density_pass("density");
+    density_pass("density", nactive != n);  // a partial substep built the cells to mark neighbours
     force_pass("forces");
     // Closing kicks and new rungs of the active particles.
     const bool base_end = (Tn == Tend);

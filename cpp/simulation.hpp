@@ -51,7 +51,7 @@ class Simulation {
 
  private:
   void rebuild_cells();
-  void density_pass(const char* when);
+  void density_pass(const char* when, bool cells_current = false);
   void force_pass(const char* when);
   void wrap_and_check_drift(double dt);
   void restore_and_throw(const std::string& msg);
