@@ -100,6 +100,7 @@ PYBIND11_MODULE(_engine, m) {
                        const Config& cfg, double time) { return new Simulation(pos, vel, mass, u, cfg, time); }),
            py::arg("pos"), py::arg("vel"), py::arg("mass"), py::arg("u"), py::arg("config"), py::arg("time") = 0.0)
       .def("compute_density", &Simulation::compute_density, py::call_guard<py::gil_scoped_release>())
+      .def("compute_forces", &Simulation::compute_forces, py::call_guard<py::gil_scoped_release>())
       .def("step", [](Simulation& s, double dDelta) {
              StepStats st;
              {

@@ -138,6 +138,15 @@ void Simulation::compute_density() {
   density_ready_ = true;
 }
 
+void Simulation::compute_forces() {
+  compute_density();
+  p_.vpred = p_.vel;
+  p_.entpred = p_.ent;
+  std::fill(p_.active.begin(), p_.active.end(), 1);
+  force_pass("forces");
+  forces_ready_ = true;
+}
+
 void Simulation::set_u(const ScalarArray& u) {
   if (u.size() != p_.size()) throw std::invalid_argument("set_u: wrong length");
   if (!density_ready_) compute_density();

@@ -34,6 +34,9 @@ class Simulation {
 
   // Density, smoothing length, P and c of every particle at the current state.
   void compute_density();
+  // Density and forces of every particle at the current state (all active), as the
+  // first substep of a step would compute them: for tests and diagnostics.
+  void compute_forces();
   // Advance by one base step dDelta.
   StepStats step(double dDelta);
   // Replace u (internal order) at fixed density, e.g. to re-place particles on an isentrope.

@@ -148,6 +148,13 @@ class Engine:
         except _engine.SimulationFault as err:
             raise EngineFault(str(err)) from None
 
+    def compute_forces(self) -> None:
+        """Density and forces (acc, dent, time-step criteria) of every particle at the current state."""
+        try:
+            self.raw.compute_forces()
+        except _engine.SimulationFault as err:
+            raise EngineFault(str(err)) from None
+
     def step(self, dDelta: float) -> StepRecord:
         """Advance one base step; on a guard fault the state is the last good one."""
         import time as _time
