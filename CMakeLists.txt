@@ -24,6 +24,7 @@ find_package(pybind11 CONFIG REQUIRED)
 find_package(OpenMP)
 
 pybind11_add_module(_engine
+  cpp/particles.cpp
   cpp/cells.cpp
   cpp/density.cpp
   cpp/forces.cpp
@@ -34,5 +35,17 @@ target_link_libraries(_engine PRIVATE Eigen3::Eigen)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(_engine PRIVATE OpenMP::OpenMP_CXX)
 endif()
-target_compile_options(_engine PRIVATE -O3 -fno-math-errno -Wall -Wextra -Wno-unused-parameter)
+target_compile_options(_engine PRIVATE -O3 -fno-math-errno -ffp-contract=off -Wall -Wextra -Wno-unused-parameter)
+# The engine is built where it runs (pip builds it from source), so it may use
+# every instruction of this CPU: the vectorised neighbour selection and kernel
+# sums gain ~20 %. Turn off to build a wheel for other machines:
+#   pip install . -Ccmake.define.SPHTEST_NATIVE=OFF
+option(SPHTEST_NATIVE "Compile the engine for the building machine's CPU (-march=native)" ON)
+if(SPHTEST_NATIVE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native SPHTEST_HAVE_MARCH_NATIVE)
+  if(SPHTEST_HAVE_MARCH_NATIVE)
+    target_compile_options(_engine PRIVATE -march=native)
+  endif()
+endif()
 install(TARGETS _engine DESTINATION sphtest)

@@ -61,4 +61,9 @@ inline void separation(const double* xi, const double* xj, const double* box, in
   }
 }
 
+// |d|^2, the one expression every neighbour test uses, so a pair is inside or
+// outside a support the same way in every pass (the build never fuses
+// multiply-adds: -ffp-contract=off).
+inline double norm2(const double* d) { return d[0] * d[0] + d[1] * d[1] + d[2] * d[2]; }
+
 }  // namespace sph

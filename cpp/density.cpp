@@ -5,6 +5,7 @@
 #include <sstream>
 #include <vector>
 
+#include "cell_batch.hpp"
 #include "neighbours.hpp"
 
 namespace sph {
@@ -30,171 +31,228 @@ void update_thermo(Particles& p, const IdealGas& eos, int64_t i) {
 
 namespace {
 
-struct Candidate {
-  int64_t j;
-  double r;
-  double d[3];
-};
-
-// Mass-weighted sums of one particle's density pass.
-struct Sums {
-  double rho = 0, drho = 0, dv = 0, cv[3] = {0, 0, 0};
-  int64_t count = 0;
-};
-
 double half_min_box(const Config& cfg) {
   double m = cfg.box[0];
   for (int k = 1; k < cfg.dim; ++k) m = std::min(m, cfg.box[k]);
   return 0.5 * m;
 }
 
-}  // namespace
+// One thread's buffers: the batch around the current cell and one particle's
+// candidates (structure of arrays, sized to the batch), with the kernel values
+// of the last Newton pass kept for the density sums.
+struct Scratch {
+  CellBatch batch;
+  NeighbourScratch walk;  // for a search beyond the batch
+  std::vector<uint32_t> k, j;
+  std::vector<double> dx, dy, dz, r2, r, w, dw;
+  int64_t n = 0;    // candidates
+  double R = 0;     // they are every particle within R
+  void reserve(int64_t m) {
+    if ((int64_t)k.size() >= m) return;
+    m = std::max<int64_t>(m, 2 * (int64_t)k.size());
+    for (auto* a : {&k, &j}) a->resize(m);
+    for (auto* a : {&dx, &dy, &dz, &r2, &r, &w, &dw}) a->resize(m);
+  }
+};
 
-DensityResult compute_density(Particles& p, const CellList& cells, const Kernel& K, const Config& cfg,
-                              const IdealGas& eos) {
-  const int64_t n = p.size();
-  const int dim = cfg.dim;
-  const double Ns = cfg.n_smooth;
-  // The minimum image is exact only for supports shorter than half the box.
-  const double H_cap = std::min(cfg.ball_size_limit, half_min_box(cfg) * (1.0 - 1e-12));
-  int64_t interactions = 0;
-  int max_iter = 0;
-  int64_t failed = -1;
-  std::string failure;
+struct Solver {
+  Particles& p;
+  NeighbourLists& nb;
+  const CellList& cells;
+  const Kernel& K;
+  const Config& cfg;
+  const IdealGas& eos;
+  double H_cap;
 
-#pragma omp parallel reduction(+ : interactions) reduction(max : max_iter) if (n > PARALLEL_MIN)
-  {
-    NeighbourScratch scratch;
-    std::vector<Candidate> cand;
-#pragma omp for schedule(dynamic, 64)
-    for (int64_t i = 0; i < n; ++i) {
-      if (!p.needs_density[i]) continue;
-      double H = std::min(p.fball[i], H_cap);
-      double R = 0.0;
-      auto gather = [&](double radius) {
-        R = radius;
-        cand.clear();
-        for_each_neighbour(cells, p.pos, i, R, scratch, [&](int64_t j, const double* d, double r2) {
-          cand.push_back({j, std::sqrt(r2), {d[0], d[1], d[2]}});
-        });
-      };
-      // Supports change little between steps: gather a little beyond, regather if H grows past it.
-      gather(std::min(1.1 * H, H_cap));
-      const double* vi = &p.vpred(i, 0);
-      Sums fused;
-      auto accumulate = [&](Sums& acc, const Candidate& c, double w, double dw, double q, double C, double iH) {
-        const double m = p.mass[c.j];
-        acc.rho += m * C * w;
-        acc.drho -= m * C * iH * (dim * w + q * dw);
-        ++acc.count;
-        if (c.r > 0) {
-          const double g = C * iH * dw / c.r;  // grad_i W = g * d
-          const double* vj = &p.vpred(c.j, 0);
-          const double dvx = vj[0] - vi[0], dvy = vj[1] - vi[1], dvz = vj[2] - vi[2];
-          acc.dv += m * g * (dvx * c.d[0] + dvy * c.d[1] + dvz * c.d[2]);
-          acc.cv[0] += m * g * (dvy * c.d[2] - dvz * c.d[1]);
-          acc.cv[1] += m * g * (dvz * c.d[0] - dvx * c.d[2]);
-          acc.cv[2] += m * g * (dvx * c.d[1] - dvy * c.d[0]);
-        }
-      };
-      double lo = 0.0, hi = 0.0;  // bracket: f(lo) < 0 < f(hi) once set (0 = unset)
-      bool too_large = false, converged = false;
-      int it = 0;
-      for (; it < 200; ++it) {
-        // sum_j W and sum_j dW/dH with the H-dependent factors taken out of the loop,
-        // and the density sums with the same kernel values: when this H converges
-        // (after the first step, mostly at once) no second pass is needed.
-        const double iH = 1.0 / H, C = K.norm * K.inv_pow(H);
-        double sw = 0.0, sdq = 0.0;
-        fused = {};
-        for (const Candidate& c : cand) {
-          if (c.r < H) {
-            const double q = c.r * iH;
-            double w, dw;
-            kernel_w_dw(K.type, q, w, dw);
-            sw += w;
-            sdq += dim * w + q * dw;
-            accumulate(fused, c, w, dw, q, C, iH);
-          }
-        }
-        const double sum_w = C * sw, sum_dw = -C * iH * sdq;
-        const double V = ball_volume(dim, H);
-        const double f = V * sum_w - Ns;
-        if (std::fabs(f) <= cfg.density_tol * Ns) { converged = true; break; }
-        if (f < 0) lo = H; else hi = H;
-        const double df = dim * V / H * sum_w + V * sum_dw;
-        double Hn = df > 0 ? H - f / df : (f < 0 ? 1.5 * H : 0.5 * H);
-        Hn = std::min(std::max(Hn, 0.5 * H), 1.5 * H);
-        if (lo > 0 && hi > 0 && (Hn <= lo || Hn >= hi)) Hn = 0.5 * (lo + hi);
-        if (Hn >= H_cap) {
-          if (H >= H_cap) { too_large = true; H = H_cap; break; }
-          Hn = H_cap;
-        }
-        if (Hn > R) gather(std::min(1.25 * Hn, H_cap));
-        H = Hn;
+  // Candidates of particle i within R: selected from the cell's batch when it
+  // covers R, else found by a walk of the cell list (a support grown past it).
+  void gather(int64_t i, double R, Scratch& s) const {
+    s.R = R;
+    const double* xi = &p.pos(i, 0);
+    if (R <= s.batch.radius) {
+      s.reserve(s.batch.size());
+      s.n = s.batch.select(xi, R, cells.box, cfg.dim, s.k.data(), s.dx.data(), s.dy.data(), s.dz.data(),
+                           s.r2.data());
+      for (int64_t c = 0; c < s.n; ++c) s.j[c] = s.batch.j[s.k[c]];
+    } else {
+      s.n = 0;
+      for_each_neighbour(cells, p.pos, i, R, s.walk, [&](int64_t j, const double* d, double r2) {
+        s.reserve(s.n + 1);
+        s.j[s.n] = (uint32_t)j; s.dx[s.n] = d[0]; s.dy[s.n] = d[1]; s.dz[s.n] = d[2]; s.r2[s.n] = r2;
+        ++s.n;
+      });
+    }
+    for (int64_t c = 0; c < s.n; ++c) s.r[c] = std::sqrt(s.r2[c]);
+  }
+
+  // sum_j w and sum_j (d w + q dw/dq) over the candidates inside H; w, dw kept.
+  template <int KT>
+  void kernel_sums(double H, Scratch& s, double& sw, double& sdq, int64_t& count) const {
+    const double iH = 1.0 / H, dim = cfg.dim, H2 = H * H;
+    sw = sdq = 0.0;
+    count = 0;
+    for (int64_t c = 0; c < s.n; ++c) {
+      double w = 0.0, dw = 0.0;
+      if (s.r2[c] < H2) {  // the membership test of every list: r^2 < H^2
+        const double q = s.r[c] * iH;
+        kernel_w_dw(KT, q, w, dw);
+        sdq += dim * w + q * dw;
+        ++count;
       }
-      max_iter = std::max(max_iter, it);
-      if (!converged && !too_large) {
-#pragma omp critical
-        {
-          if (failed < 0) {
-            failed = i;
-            std::ostringstream os;
-            os << "smoothing-length solve did not converge (fball " << H << ", " << cand.size() << " candidates"
-               << (H < 1e-6 * R ? "; more particles coincide than nSmooth allows" : "") << ")";
-            failure = os.str();
-          }
-        }
-      }
-      if (too_large && H_cap < cfg.ball_size_limit) {
-#pragma omp critical
-        {
-          if (failed < 0) {
-            failed = i;
-            std::ostringstream os;
-            os << "needs a kernel support (fball " << H
-               << ") of half the box or more; the box holds too few particles for nSmooth " << Ns;
-            failure = os.str();
-          }
-        }
-      }
-      p.fball[i] = H;
-      p.too_large[i] = too_large;
-      // Density, grad-h term, velocity divergence and curl at the final H (fused
-      // into the last Newton pass when it converged there).
-      if (!converged) {
-        const double iH = 1.0 / H, C = K.norm * K.inv_pow(H);
-        fused = {};
-        for (const Candidate& c : cand) {
-          if (c.r >= H) continue;
-          const double q = c.r * iH;
-          double w, dw;
-          kernel_w_dw(K.type, q, w, dw);
-          accumulate(fused, c, w, dw, q, C, iH);
-        }
-      }
-      const double rho = fused.rho, drho = fused.drho, dv = fused.dv;
-      const double* cv = fused.cv;
-      const int64_t count = fused.count;
-      interactions += count;
-      std::vector<uint32_t>& list = p.gather[i];
-      list.clear();
-      for (const Candidate& c : cand)
-        if (c.r < H) list.push_back((uint32_t)c.j);
-      double omega = too_large ? 1.0 : 1.0 + H / (dim * rho) * drho;
-      p.rho[i] = rho;
-      p.omega[i] = omega;
-      p.divv[i] = dv / (rho * omega);
-      p.curlv[i] = std::sqrt(cv[0] * cv[0] + cv[1] * cv[1] + cv[2] * cv[2]) / (rho * omega);
-      update_thermo(p, eos, i);
+      sw += w;
+      s.w[c] = w;
+      s.dw[c] = dw;
     }
   }
-  DensityResult res;
-  res.interactions = interactions;
-  res.max_iterations = max_iter;
-  res.failed = failed;
-  res.failure = failure;
-  return res;
+
+  // Solve H, then rho, Omega, div v and |curl v| of particle i.
+  template <int KT>
+  void solve(int64_t i, Scratch& s, int64_t& interactions, int& max_iter, int64_t& failed,
+             std::string& failure) const {
+    const int dim = cfg.dim;
+    const double Ns = cfg.n_smooth;
+    double H = std::min(p.fball[i], H_cap);
+    // Supports change little between steps: gather a little beyond, regather if H grows past it.
+    gather(i, std::min(1.1 * H, H_cap), s);
+    double lo = 0.0, hi = 0.0;  // bracket: f(lo) < 0 < f(hi) once set (0 = unset)
+    bool too_large = false, converged = false;
+    double sw = 0, sdq = 0;
+    int64_t count = 0;
+    int it = 0;
+    for (; it < 200; ++it) {
+      // The H-dependent factors are taken out of the sums; the kernel values of
+      // the pass that converges are the ones the density sums use.
+      kernel_sums<KT>(H, s, sw, sdq, count);
+      const double C = K.norm * K.inv_pow(H), iH = 1.0 / H;
+      const double sum_w = C * sw, sum_dw = -C * iH * sdq;
+      const double V = ball_volume(dim, H);
+      const double f = V * sum_w - Ns;
+      if (std::fabs(f) <= cfg.density_tol * Ns) { converged = true; break; }
+      if (f < 0) lo = H; else hi = H;
+      const double df = dim * V / H * sum_w + V * sum_dw;
+      double Hn = df > 0 ? H - f / df : (f < 0 ? 1.5 * H : 0.5 * H);
+      Hn = std::min(std::max(Hn, 0.5 * H), 1.5 * H);
+      if (lo > 0 && hi > 0 && (Hn <= lo || Hn >= hi)) Hn = 0.5 * (lo + hi);
+      if (Hn >= H_cap) {
+        if (H >= H_cap) { too_large = true; H = H_cap; break; }
+        Hn = H_cap;
+      }
+      if (Hn > s.R) gather(i, std::min(1.25 * Hn, H_cap), s);
+      H = Hn;
+    }
+    max_iter = std::max(max_iter, it);
+    if (!converged && !too_large) {
+#pragma omp critical
+      {
+        if (failed < 0) {
+          failed = i;
+          std::ostringstream os;
+          os << "smoothing-length solve did not converge (fball " << H << ", " << s.n << " candidates"
+             << (H < 1e-6 * s.R ? "; more particles coincide than nSmooth allows" : "") << ")";
+          failure = os.str();
+        }
+      }
+    }
+    if (too_large && H_cap < cfg.ball_size_limit) {
+#pragma omp critical
+      {
+        if (failed < 0) {
+          failed = i;
+          std::ostringstream os;
+          os << "needs a kernel support (fball " << H
+             << ") of half the box or more; the box holds too few particles for nSmooth " << Ns;
+          failure = os.str();
+        }
+      }
+    }
+    if (!converged) kernel_sums<KT>(H, s, sw, sdq, count);  // the kernel values at the final H
+    p.fball[i] = H;
+    p.too_large[i] = too_large;
+    // Density, grad-h term, velocity divergence and curl from the kept kernel values.
+    const double iH = 1.0 / H, C = K.norm * K.inv_pow(H);
+    const double* vi = &p.vpred(i, 0);
+    double rho = 0, drho = 0, dv = 0, cv0 = 0, cv1 = 0, cv2 = 0;
+    std::vector<uint32_t>& list = nb.gather[i];
+    list.clear();
+    const double H2 = H * H;
+    for (int64_t c = 0; c < s.n; ++c) {
+      if (!(s.r2[c] < H2)) continue;
+      const uint32_t j = s.j[c];
+      list.push_back(j);
+      const double m = p.mass[j], w = s.w[c], dw = s.dw[c], r = s.r[c];
+      rho += m * w;
+      drho += m * (dim * w + r * iH * dw);
+      if (r > 0) {
+        const double g = m * dw / r;  // m grad_i W / (C / H^(d+1)) = g * d
+        const double* vj = &p.vpred(j, 0);
+        const double dvx = vj[0] - vi[0], dvy = vj[1] - vi[1], dvz = vj[2] - vi[2];
+        const double ex = s.dx[c], ey = s.dy[c], ez = s.dz[c];
+        dv += g * (dvx * ex + dvy * ey + dvz * ez);
+        cv0 += g * (dvy * ez - dvz * ey);
+        cv1 += g * (dvz * ex - dvx * ez);
+        cv2 += g * (dvx * ey - dvy * ex);
+      }
+    }
+    interactions += count;
+    rho *= C;
+    drho *= -C * iH;
+    const double gC = C * iH;
+    dv *= gC; cv0 *= gC; cv1 *= gC; cv2 *= gC;
+    const double omega = too_large ? 1.0 : 1.0 + H / (dim * rho) * drho;
+    p.rho[i] = rho;
+    p.omega[i] = omega;
+    p.divv[i] = dv / (rho * omega);
+    p.curlv[i] = std::sqrt(cv0 * cv0 + cv1 * cv1 + cv2 * cv2) / (rho * omega);
+    update_thermo(p, eos, i);
+  }
+
+  template <int KT>
+  DensityResult run() const {
+    const int64_t n = p.size(), ncells = cells.ncells();
+    int64_t interactions = 0, failed = -1;
+    int max_iter = 0;
+    std::string failure;
+#pragma omp parallel reduction(+ : interactions) reduction(max : max_iter) if (n > PARALLEL_MIN)
+    {
+      Scratch s;
+#pragma omp for schedule(dynamic, 4)
+      for (int64_t c = 0; c < ncells; ++c) {
+        // One batch for the cell: within the largest first search radius of its particles.
+        double R = 0.0;
+        for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
+          const int64_t i = cells.index[q];
+          if (p.needs_density[i]) R = std::max(R, std::min(1.1 * std::min(p.fball[i], H_cap), H_cap));
+        }
+        if (R == 0.0) continue;
+        s.batch.build(cells, p.pos, c, R);
+        for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
+          const int64_t i = cells.index[q];
+          if (p.needs_density[i]) solve<KT>(i, s, interactions, max_iter, failed, failure);
+        }
+      }
+    }
+    DensityResult res;
+    res.interactions = interactions;
+    res.max_iterations = max_iter;
+    res.failed = failed;
+    res.failure = failure;
+    return res;
+  }
+};
+
+}  // namespace
+
+DensityResult compute_density(Particles& p, NeighbourLists& nb, const CellList& cells, const Kernel& K, const Config& cfg,
+                              const IdealGas& eos) {
+  // The minimum image is exact only for supports shorter than half the box.
+  const double H_cap = std::min(cfg.ball_size_limit, half_min_box(cfg) * (1.0 - 1e-12));
+  const Solver solver{p, nb, cells, K, cfg, eos, H_cap};
+  switch (K.type) {  // the kernel type a constant in each loop
+    case CUBIC_SPLINE: return solver.run<CUBIC_SPLINE>();
+    case WENDLAND_C2: return solver.run<WENDLAND_C2>();
+    case WENDLAND_C4: return solver.run<WENDLAND_C4>();
+    default: return solver.run<WENDLAND_C6>();
+  }
 }
 
 }  // namespace sph

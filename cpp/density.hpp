@@ -22,8 +22,9 @@ struct DensityResult {
 };
 
 // Solves H (fball), rho, Omega, div v, |curl v| for every particle with
-// needs_density set, then P and c from the predicted thermal variable.
-DensityResult compute_density(Particles& p, const CellList& cells, const Kernel& K, const Config& cfg,
+// needs_density set, then P and c from the predicted thermal variable; their
+// gather lists (every j with r_ij < H_i) go into nb.
+DensityResult compute_density(Particles& p, NeighbourLists& nb, const CellList& cells, const Kernel& K, const Config& cfg,
                               const IdealGas& eos);
 
 // u, P, c and the Balsara factor of particle i from its predicted thermal variable.

@@ -3,12 +3,14 @@
 // pass's gather lists plus their transpose (scatter).
 #pragma once
 #include <cstdint>
+#include <vector>
 
 #include "cells.hpp"
 #include "config.hpp"
 #include "eos.hpp"
 #include "kernels.hpp"
 #include "particles.hpp"
+#include "sph_iact.hpp"
 
 namespace sph {
 
@@ -17,12 +19,20 @@ struct ForceResult {
   int64_t updates = 0;       // active particles whose force was computed
 };
 
-// Builds Particles::scatter for the active particles from the gather lists.
-void build_scatter(Particles& p, const Config& cfg);
+// Buffers a force pass reuses: records of the particles it reads, and the
+// largest neighbour rung of each active particle (for the limiter).
+struct ForceScratch {
+  std::vector<ForceRecord> records;
+  std::vector<int> max_nb_rung;
+  std::vector<std::vector<std::pair<uint32_t, uint32_t>>> found;  // per-thread scatter pairs
+};
 
-// Fills acc, dent, dt_courant, dt_accel of active particles; max_nb_rung gets
-// the largest rung among each active particle's neighbours (for the limiter).
-ForceResult compute_forces(Particles& p, const Kernel& K, const Config& cfg, const IdealGas& eos,
-                           std::vector<int>& max_nb_rung);
+// Builds nb.scatter for the active particles from the gather lists.
+void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, ForceScratch& scratch);
+
+// Fills acc, dent, dt_courant, dt_accel of active particles and scratch.max_nb_rung
+// (reads only particles with needs_density set: the active ones and their neighbours).
+ForceResult compute_forces(Particles& p, NeighbourLists& nb, const Kernel& K, const Config& cfg,
+                           const IdealGas& eos, ForceScratch& scratch);
 
 }  // namespace sph

@@ -65,7 +65,7 @@ inline void for_each_neighbour(const CellList& cells, const Vec3Array& pos, int6
         else if (dx < -0.5 * box[k]) dx += box[k];
         d[k] = dx;
       }
-      const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+      const double r2 = norm2(d);
       if (scatter || r2 < r2max) fn(j, d, r2);
     }
   }

@@ -24,17 +24,25 @@ struct Particles {
   IntArray rung;
   IndexArray iorder;         // index of each particle in the input
   std::vector<uint8_t> active, needs_density, too_large;
-  // Neighbour lists of the current substep: gather[i] = every j with r_ij < H_i
-  // (self included), filled by the density pass; scatter holds, for active i,
-  // the j with H_i <= r_ij < H_j (CSR, sorted by j). A re-sort renumbers gather lists, clears scatter.
+
+  int64_t size() const { return mass.size(); }
+  void resize(int64_t n);
+  // Reorder every array by perm (new[i] = old[perm[i]]).
+  void permute(const std::vector<int64_t>& perm);
+};
+
+// Neighbour lists of the current substep, kept apart from the particle state
+// (a saved state does not copy them). gather[i] = every j with r_ij < H_i (self
+// included), filled by the density pass; scatter holds, for active i, the j with
+// H_i <= r_ij < H_j (CSR, sorted by j).
+struct NeighbourLists {
   std::vector<std::vector<uint32_t>> gather;
   bool gather_valid = false;  // every particle's gather list is current (a full density pass)
   std::vector<int64_t> scatter_start;
   std::vector<uint32_t> scatter;
 
-  int64_t size() const { return mass.size(); }
   void resize(int64_t n);
-  // Reorder every array by perm (new[i] = old[perm[i]]).
+  // Follow Particles::permute: lists move with their particles and are renumbered; scatter is cleared.
   void permute(const std::vector<int64_t>& perm);
 };
 

@@ -50,6 +50,7 @@ Simulation::Simulation(const Vec3Array& pos, const Vec3Array& vel, const ScalarA
   eos_.gamma = cfg.gamma;
   eos_.isentropic = cfg.isentropic;
   p_.resize(n);
+  nb_.resize(n);
   p_.pos = pos;
   p_.vel = vel;
   for (int k = cfg.dim; k < 3; ++k) { p_.pos.col(k).setZero(); p_.vel.col(k).setZero(); }
@@ -86,6 +87,7 @@ void Simulation::rebuild_cells() {
 void Simulation::sort_by_cell() {
   rebuild_cells();
   p_.permute(cells_.index);
+  nb_.permute(cells_.index);
   rebuild_cells();
 }
 
@@ -102,6 +104,7 @@ void Simulation::restore_and_throw(const std::string& msg) {
     // Same sizes, so every array is copied into its existing buffer: numpy views stay valid.
     p_ = saved_;
     time_ = saved_time_;
+    nb_.gather_valid = false;  // lists are not saved: the restored positions need new ones
     rebuild_cells();
   }
   throw SimulationFault(msg);
@@ -110,9 +113,9 @@ void Simulation::restore_and_throw(const std::string& msg) {
 void Simulation::density_pass(const char* when, bool cells_current) {
   phase_ = when;
   if (!cells_current) rebuild_cells();
-  DensityResult res = sph::compute_density(p_, cells_, kernel_, cfg_, eos_);
+  DensityResult res = sph::compute_density(p_, nb_, cells_, kernel_, cfg_, eos_);
   cells_.set_hmax(p_.fball);  // supports changed: scatter searches must see the new ones
-  p_.gather_valid = std::all_of(p_.needs_density.begin(), p_.needs_density.end(), [](uint8_t x) { return x != 0; });
+  nb_.gather_valid = std::all_of(p_.needs_density.begin(), p_.needs_density.end(), [](uint8_t x) { return x != 0; });
   density_interactions += res.interactions;
   if (res.failed >= 0) fault(res.failed, res.failure);
   for (int64_t i = 0; i < p_.size(); ++i) {
@@ -173,13 +176,13 @@ void Simulation::restore(double time, int64_t steps) {
   time_ = time;
   steps_ = steps;
   ent_ready_ = density_ready_ = forces_ready_ = true;
-  p_.gather_valid = false;  // lists are not checkpointed: the limiter searches instead
+  nb_.gather_valid = false;  // lists are not checkpointed: the limiter searches instead
   rebuild_cells();
 }
 
 void Simulation::force_pass(const char* when) {
   phase_ = when;
-  ForceResult res = sph::compute_forces(p_, kernel_, cfg_, eos_, nb_rung_);
+  ForceResult res = sph::compute_forces(p_, nb_, kernel_, cfg_, eos_, force_scratch_);
   force_interactions += res.interactions;
   particle_updates += res.updates;
   for (int64_t i = 0; i < p_.size(); ++i) {
@@ -218,7 +221,9 @@ void Simulation::wrap_and_check_drift(double dt) {
 StepStats Simulation::step(double dDelta) {
   if (!(dDelta > 0)) throw std::invalid_argument("dDelta must be positive");
   const int64_t n = p_.size();
-  if (!density_ready_) compute_density();
+  // A first force pass needs every particle's list current (not so after set_u or
+  // set_vel following a partial substep, or after a restore).
+  if (!density_ready_ || (!forces_ready_ && !nb_.gather_valid)) compute_density();
   saved_ = p_;
   saved_time_ = time_;
   StepStats st;
@@ -230,7 +235,7 @@ StepStats Simulation::step(double dDelta) {
   }
   // Rungs from the criteria at the synchronised start, then the neighbour limiter.
   for (int64_t i = 0; i < n; ++i) p_.rung[i] = rung_from_dt(criterion_dt(p_, i, cfg_), dDelta, cfg_);
-  if (cfg_.rung_limiter) limit_rungs(p_, cells_, cfg_);
+  if (cfg_.rung_limiter) limit_rungs(p_, nb_, cells_, cfg_);
   saved_.rung = p_.rung;
 
   const int TB = TICK_BITS;
@@ -318,7 +323,7 @@ StepStats Simulation::step(double dDelta) {
       if (base_end) continue;
       const int r = p_.rung[i];
       int rn = rung_from_dt(criterion_dt(p_, i, cfg_), dDelta, cfg_);
-      if (cfg_.rung_limiter) rn = std::max(rn, nb_rung_[i] - 2);
+      if (cfg_.rung_limiter) rn = std::max(rn, force_scratch_.max_nb_rung[i] - 2);
       rn = std::min(rn, rung_limit(cfg_));
       while (rn < r && Tn % len(rn) != 0) ++rn;  // a longer step must start on its own grid
       p_.rung[i] = rn;
@@ -345,8 +350,8 @@ StepStats Simulation::step(double dDelta) {
           t_end[j] = end;
           p_.rung[j] = floor_rung;
         };
-        for (uint32_t j : p_.gather[i]) wake(j);
-        for (int64_t k = p_.scatter_start[i]; k < p_.scatter_start[i + 1]; ++k) wake(p_.scatter[k]);
+        for (uint32_t j : nb_.gather[i]) wake(j);
+        for (int64_t k = nb_.scatter_start[i]; k < nb_.scatter_start[i + 1]; ++k) wake(nb_.scatter[k]);
       }
     }
     T = Tn;

@@ -11,6 +11,7 @@
 #include "cells.hpp"
 #include "config.hpp"
 #include "eos.hpp"
+#include "forces.hpp"
 #include "kernels.hpp"
 #include "particles.hpp"
 
@@ -65,9 +66,10 @@ class Simulation {
   Kernel kernel_;
   IdealGas eos_;
   Particles p_;
-  Particles saved_;
+  Particles saved_;  // the state at the start of the base step (guards restore it)
+  NeighbourLists nb_;
+  ForceScratch force_scratch_;
   CellList cells_;
-  std::vector<int> nb_rung_;
   double time_ = 0, saved_time_ = 0;
   int64_t steps_ = 0;
   bool forces_ready_ = false, density_ready_ = false;

@@ -29,7 +29,7 @@ double criterion_dt(const Particles& p, int64_t i, const Config& cfg) {
   return dt;
 }
 
-int64_t limit_rungs(Particles& p, const CellList& cells, const Config& cfg) {
+int64_t limit_rungs(Particles& p, const NeighbourLists& nb, const CellList& cells, const Config& cfg) {
   const int64_t n = p.size();
   int64_t raised_total = 0;
   std::vector<int32_t> next(n);
@@ -41,8 +41,8 @@ int64_t limit_rungs(Particles& p, const CellList& cells, const Config& cfg) {
 #pragma omp for schedule(dynamic, 64)
       for (int64_t i = 0; i < n; ++i) {
         int r = p.rung[i];
-        if (p.gather_valid) {  // the density pass's lists: no search
-          for (uint32_t j : p.gather[i]) r = std::max(r, (int)p.rung[j] - 2);
+        if (nb.gather_valid) {  // the density pass's lists: no search
+          for (uint32_t j : nb.gather[i]) r = std::max(r, (int)p.rung[j] - 2);
         } else {  // the same neighbours (r < H_i, tested as the density pass tests it) by a search
           const double H = p.fball[i];
           for_each_neighbour(cells, p.pos, i, H, scratch, [&](int64_t j, const double*, double r2) {

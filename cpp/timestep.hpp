@@ -20,6 +20,6 @@ int rung_from_dt(double dt, double dDelta, const Config& cfg);
 double criterion_dt(const Particles& p, int64_t i, const Config& cfg);
 // Raise rungs until every particle is within 2 of its neighbours' (all
 // particles synchronised). Returns how many rungs were raised.
-int64_t limit_rungs(Particles& p, const CellList& cells, const Config& cfg);
+int64_t limit_rungs(Particles& p, const NeighbourLists& nb, const CellList& cells, const Config& cfg);
 
 }  // namespace sph
