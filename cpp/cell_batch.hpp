@@ -8,6 +8,11 @@
 
 #include "cells.hpp"
 
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+#include <immintrin.h>
+#define SPH_SELECT_AVX512 1
+#endif
+
 namespace sph {
 
 struct CellBatch {
@@ -68,10 +73,9 @@ struct CellBatch {
     }
   }
 
-  // Calls hit(k, dx, dy, dz, r2) for every batch entry k closer than R to point xi
-  // (R <= radius), d = x_i - x_j minimum image, computed as (x_i - x_j) - shift so
-  // that it is bit for bit what separation() gives. Entries are written to the
-  // caller's arrays branch-free: out_k[n] = k, ...; n += (r2 < R2).
+  // The batch entries k closer than R to point xi (R <= radius), in batch order,
+  // with d = x_i - x_j (minimum image, computed as (x_i - x_j) - shift so that it
+  // is bit for bit what separation() gives) and r2 = norm2(d). Returns their number.
   int64_t select(const double* xi, double R, const double* box, int dim, uint32_t* out_k, double* out_dx,
                  double* out_dy, double* out_dz, double* out_r2) const {
     const double R2 = R * R;
@@ -84,34 +88,92 @@ struct CellBatch {
         gap2 += g * g;
       }
       if (gap2 >= R2) continue;
-      const double sx = s.shift[0], sy = s.shift[1], sz = s.shift[2];
-      const double x0 = xi[0], y0 = xi[1], z0 = xi[2];
       if (!any_per_pair) {
-        for (int64_t k = s.begin; k < s.end; ++k) {
-          const double dx = (x0 - x[k]) - sx, dy = (y0 - y[k]) - sy, dz = (z0 - z[k]) - sz;
-          const double r2 = dx * dx + dy * dy + dz * dz;
-          out_k[n] = (uint32_t)k; out_dx[n] = dx; out_dy[n] = dy; out_dz[n] = dz; out_r2[n] = r2;
-          n += (r2 < R2);
-        }
-      } else {
-        const double* xs[3] = {x.data(), y.data(), z.data()};
-        for (int64_t k = s.begin; k < s.end; ++k) {
-          double d[3];
-          for (int a = 0; a < 3; ++a) {
-            double v = xi[a] - xs[a][k];
-            if (!per_pair[a]) v -= s.shift[a];
-            else if (v > 0.5 * box[a]) v -= box[a];  // as separation() does
-            else if (v < -0.5 * box[a]) v += box[a];
-            d[a] = v;
-          }
-          const double r2 = norm2(d);
-          out_k[n] = (uint32_t)k; out_dx[n] = d[0]; out_dy[n] = d[1]; out_dz[n] = d[2]; out_r2[n] = r2;
-          n += (r2 < R2);
-        }
+        n = select_shifted(xi, R2, s, n, out_k, out_dx, out_dy, out_dz, out_r2);
+        continue;
+      }
+      for (int64_t k = s.begin; k < s.end; ++k) {
+        double d[3];
+        image(xi, k, s, box, d);
+        const double r2 = norm2(d);
+        out_k[n] = (uint32_t)k; out_dx[n] = d[0]; out_dy[n] = d[1]; out_dz[n] = d[2]; out_r2[n] = r2;
+        n += (r2 < R2);
       }
     }
     return n;
   }
+
+ private:
+  mutable std::vector<double> r2_all;  // scratch of select()
+
+  // The hits of one segment whose image is its fixed shift (no axis walked in
+  // full), appended at n; the output arrays have room for 8 more than the batch.
+  int64_t select_shifted(const double* xi, double R2, const Segment& s, int64_t n, uint32_t* out_k, double* out_dx,
+                         double* out_dy, double* out_dz, double* out_r2) const {
+    const double x0 = xi[0], y0 = xi[1], z0 = xi[2];
+    const double sx = s.shift[0], sy = s.shift[1], sz = s.shift[2];
+    const double* xs = x.data();
+    const double* ys = y.data();
+    const double* zs = z.data();
+#ifdef SPH_SELECT_AVX512
+    // Eight at a time, the hits compressed into place: the same operations in the
+    // same order as the scalar loop, so the same bits.
+    const __m512d X0 = _mm512_set1_pd(x0), Y0 = _mm512_set1_pd(y0), Z0 = _mm512_set1_pd(z0);
+    const __m512d SX = _mm512_set1_pd(sx), SY = _mm512_set1_pd(sy), SZ = _mm512_set1_pd(sz);
+    const __m512d RR = _mm512_set1_pd(R2);
+    __m256i idx = _mm256_add_epi32(_mm256_set1_epi32((int)s.begin), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+    const __m256i eight = _mm256_set1_epi32(8);
+    for (int64_t k = s.begin; k < s.end; k += 8) {
+      const int64_t left = s.end - k;
+      const __mmask8 live = left >= 8 ? (__mmask8)0xFF : (__mmask8)((1u << left) - 1);
+      const __m512d dx = _mm512_sub_pd(_mm512_sub_pd(X0, _mm512_maskz_loadu_pd(live, xs + k)), SX);
+      const __m512d dy = _mm512_sub_pd(_mm512_sub_pd(Y0, _mm512_maskz_loadu_pd(live, ys + k)), SY);
+      const __m512d dz = _mm512_sub_pd(_mm512_sub_pd(Z0, _mm512_maskz_loadu_pd(live, zs + k)), SZ);
+      const __m512d r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
+                                       _mm512_mul_pd(dz, dz));
+      const __mmask8 hit = _mm512_mask_cmp_pd_mask(live, r2, RR, _CMP_LT_OQ);
+      _mm512_storeu_pd(out_dx + n, _mm512_maskz_compress_pd(hit, dx));
+      _mm512_storeu_pd(out_dy + n, _mm512_maskz_compress_pd(hit, dy));
+      _mm512_storeu_pd(out_dz + n, _mm512_maskz_compress_pd(hit, dz));
+      _mm512_storeu_pd(out_r2 + n, _mm512_maskz_compress_pd(hit, r2));
+      _mm256_storeu_si256((__m256i*)(out_k + n), _mm256_maskz_compress_epi32(hit, idx));
+      n += __builtin_popcount((unsigned)hit);
+      idx = _mm256_add_epi32(idx, eight);
+    }
+#else
+    if (r2_all.size() < j.size()) r2_all.resize(j.size());
+    double* r2s = r2_all.data();
+    const int64_t first = n;
+    // Distances in a loop the compiler vectorises, then the hits picked out.
+    for (int64_t k = s.begin; k < s.end; ++k) {
+      const double dx = (x0 - xs[k]) - sx, dy = (y0 - ys[k]) - sy, dz = (z0 - zs[k]) - sz;
+      r2s[k] = dx * dx + dy * dy + dz * dz;  // = norm2(d)
+    }
+    for (int64_t k = s.begin; k < s.end; ++k) {
+      out_k[n] = (uint32_t)k;
+      out_r2[n] = r2s[k];
+      n += (r2s[k] < R2);
+    }
+    for (int64_t c = first; c < n; ++c) {
+      const int64_t k = out_k[c];
+      out_dx[c] = (x0 - xs[k]) - sx; out_dy[c] = (y0 - ys[k]) - sy; out_dz[c] = (z0 - zs[k]) - sz;
+    }
+#endif
+    return n;
+  }
+
+  // d = x_i - x_k for batch entry k of segment s.
+  void image(const double* xi, int64_t k, const Segment& s, const double* box, double* d) const {
+    const double xk[3] = {x[k], y[k], z[k]};
+    for (int a = 0; a < 3; ++a) {
+      double v = xi[a] - xk[a];
+      if (!per_pair[a]) v -= s.shift[a];
+      else if (v > 0.5 * box[a]) v -= box[a];  // as separation() does
+      else if (v < -0.5 * box[a]) v += box[a];
+      d[a] = v;
+    }
+  }
+
 };
 
 }  // namespace sph

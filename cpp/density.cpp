@@ -70,7 +70,7 @@ struct Solver {
     s.R = R;
     const double* xi = &p.pos(i, 0);
     if (R <= s.batch.radius) {
-      s.reserve(s.batch.size());
+      s.reserve(s.batch.size() + 8);  // select writes up to 8 past its last hit
       s.n = s.batch.select(xi, R, cells.box, cfg.dim, s.k.data(), s.dx.data(), s.dy.data(), s.dz.data(),
                            s.r2.data());
       for (int64_t c = 0; c < s.n; ++c) s.j[c] = s.batch.j[s.k[c]];

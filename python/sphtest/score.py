@@ -56,10 +56,36 @@ from .analytic import sedov as sedov_analytic
 from .errors import UserError
 from .units import Units
 
-# Bounds per scene preset: max |metric|. Chosen loosely (a healthy cubic-spline run
-# with alpha ~ 1 passes with room to spare, a broken one does not); to be calibrated
-# from measured resolution ladders, so keep them all here.
-PRESET_BOUNDS: dict[str, dict[str, float]] = {
+@dataclass(frozen=True)
+class Scaled:
+    """A bound that scales with resolution: max |metric| = value * (x / span[0]) ** -order.
+
+    ``x`` is the snapshot's resolution ``per`` (a key of a score's
+    ``details["resolution"]``): "window" (Sod: the compared window in h_L), "star" (Sod:
+    the star region, contact to shock, in h_R) or "blast" (Sedov: r_s in h0). ``value``
+    is the bound at ``span[0]``, the coarsest resolution measured. Outside the measured
+    ``span`` the law is followed only where it loosens the bound; where it would tighten
+    it the bound stays at the span's end (nothing was measured there). Never below ``floor``.
+    """
+
+    value: float
+    per: str
+    order: float
+    span: tuple
+    floor: float = 0.0
+
+    def at(self, x) -> float:
+        lo, hi = self.span
+        if x is None or not math.isfinite(x) or x <= 0:
+            x = lo if self.order >= 0 else hi  # unknown resolution: the loosest measured bound
+        if self.order > 0:
+            x = min(x, hi)
+        elif self.order < 0:
+            x = max(x, lo)
+        return max(self.floor, self.value * (x / lo) ** -self.order)
+
+
+PRESET_BOUNDS: dict[str, dict] = {
     "sod-1d": {
         "L1_rho": 0.03, "L1_P": 0.03, "L1_v": 0.05, "L1_u": 0.15,   # normalised (see module doc)
         "L1_rho_binned": 0.04, "L1_P_binned": 0.04, "L1_v_binned": 0.06, "L1_u_binned": 0.2,
@@ -78,7 +104,6 @@ PRESET_BOUNDS: dict[str, dict[str, float]] = {
         "P_blip": 0.5, "v_noise": 0.06, "shock_width": 8.0,
         "pairing_fraction": 0.02, "bad_particles": 0,
     },
-    # The thesis's long tube (256x32x32 | 128x16x16) is the reference 3D case.
     "sod-3d": {
         "L1_rho": 0.05, "L1_P": 0.05, "L1_v": 0.08, "L1_u": 0.25,
         "L1_rho_binned": 0.06, "L1_P_binned": 0.06, "L1_v_binned": 0.09, "L1_u_binned": 0.3,
@@ -92,7 +117,6 @@ PRESET_BOUNDS: dict[str, dict[str, float]] = {
         "shock_radius_err": 0.05, "L1_rho_radial": 0.3, "peak_compression_err": 0.6,
         "sphericity": 0.05, "energy_err": 0.05, "pairing_fraction": 0.05, "bad_particles": 0,
     },
-    # Thesis: 128^3 glass, ball or single-particle injection, 300 steps of 5e-4.
     "sedov-3d": {
         "shock_radius_err": 0.05, "L1_rho_radial": 0.3, "peak_compression_err": 0.6,
         "sphericity": 0.05, "energy_err": 0.05, "pairing_fraction": 0.05, "bad_particles": 0,
@@ -123,6 +147,17 @@ _BLIP_HALF_WIDTH = 3.0
 # Sedov: L1 radius and the radial extent of the profile, in units of r_s.
 _SEDOV_L1_EXTENT = 1.2
 _SEDOV_PROFILE_EXTENT = 1.6
+# Measurability: below these the estimators have nothing to measure and the metric is
+# None with the reason in details["unmeasurable"] (not the same as a run failing it).
+# Sod: the star region (contact -> shock) in h_R for shock/contact positions, plateaus,
+# P_blip and v_noise; the shock this far inside the window for its position; the width
+# detector needs a post-shock plateau, so a wider star region and room ahead.
+_MIN_STAR_H = 1.0
+_SHOCK_EDGE_H = 1.0
+_SHOCK_WIDTH_STAR_H = 5.0
+_SHOCK_WIDTH_EDGE_H = 3.0
+# Sedov: the blast radius in ambient smoothing lengths h0 (2 h0 = one kernel support).
+_MIN_BLAST_H = 2.0
 
 
 class OutsideValidity(UserError):
@@ -269,6 +304,10 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
     h_left, h_source = _smoothing_length(p, undisturbed if np.any(undisturbed) else sel, L.rho, dim)
 
     metrics: dict = {}
+    # Resolution of this snapshot (the variables the preset bounds scale with) and the
+    # metrics its estimators cannot measure at it, with the reason.
+    resolution = {"window": (hi - lo) / h_left}
+    unmeasurable: dict = {}
     for q in ("rho", "P", "v", "u"):
         metrics[f"L1_{q}"] = float(np.mean(np.abs(run[q] - exact[q]))) / norms[q]
 
@@ -298,11 +337,26 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
         jump = L.rho - sol.rho_star_left
         mid_cs, mid_tc, mid_ht = 0.5 * (x_contact + x_shock), 0.5 * (x_tail + x_contact), 0.5 * (x_head + x_tail)
         # Search 10 smoothing lengths around a feature; ahead of the shock h can be far
-        # larger than h_L (in 1D, 8 times at equal masses).
-        ahead = sel & (x > x_shock)
+        # larger than h_L (in 1D, 8 times at equal masses). h_R is measured on all the
+        # unshocked gas of the valid tube, not only the window's: late on the shock
+        # reaches the window's edge and the window holds none.
+        valid_hi = tube.valid_window(t)[1]
+        ahead = (x > x_shock) & (x < valid_hi)
         h_right, _ = _smoothing_length(p, ahead if np.any(ahead) else sel, R.rho, dim)
         reach = 10.0 * max(h_left, h_right)
         details["h_right"] = h_right
+        # How far the waves have separated, in the smoothing lengths that resolve them:
+        # the estimators below need the features apart (see _MIN_STAR_H and friends).
+        star_h = (x_shock - x_contact) / h_right
+        left_h = (x_contact - x_tail) / h_left
+        edge_h = (hi - x_shock) / h_right
+        resolution["star"] = star_h
+        details["star_region_h_right"], details["left_plateau_h_left"] = star_h, left_h
+        details["shock_to_window_edge_h_right"] = edge_h
+        when = t * _MIN_STAR_H / star_h if star_h > 0 else math.inf
+        separated = star_h >= _MIN_STAR_H
+        star_reason = (f"the star region (contact to shock) is {star_h:.3g} h_R wide at t = {t:.4g}: contact "
+                       f"and shock are not apart yet (needs {_MIN_STAR_H:g} h_R, from t = {when:.3g})")
         features = {
             "shock": (0.5 * (sol.rho_star_right + R.rho), mid_cs, min(hi, x_shock + reach), x_shock),
             "contact": (0.5 * (sol.rho_star_left + sol.rho_star_right), mid_tc, mid_cs, x_contact),
@@ -325,13 +379,27 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
                                                            else f"{name}_err")
             scale = h_right if name == "shock" else h_left
             metrics[key] = None if got is None or ref is None else (got - ref) / scale
+            # Not measurable (rather than failed) when the estimator cannot find the feature
+            # on the exact solution itself, sampled at the same particles the same way.
+            if ref is None:
+                unmeasurable[key] = (f"the exact profile, sampled and averaged as the run's, has no {name} "
+                                     f"crossing at t = {t:.4g}: the feature is not resolved yet")
+        if not separated:
+            unmeasurable["shock_pos_err"] = unmeasurable["contact_pos_err"] = star_reason
+        elif edge_h < _SHOCK_EDGE_H:
+            unmeasurable["shock_pos_err"] = (f"the shock is {edge_h:.3g} h_R from the compared window's edge at "
+                                             f"t = {t:.4g} (needs {_SHOCK_EDGE_H:g} h_R): it is leaving the window")
         details["measured_positions"] = measured
 
         # Star plateaus: middle half of [tail, contact] and [contact, shock].
         plateaus = {"left": (x_tail, x_contact, sol.rho_star_left), "right": (x_contact, x_shock, sol.rho_star_right)}
         worst = {"rho": None, "P": None, "v": None}
         signed = {}
+        # A side counts once it is a smoothing length wide (h_L left, h_R right).
+        wide = {"left": left_h >= _MIN_STAR_H, "right": separated}
         for side, (a, b, rho_star) in plateaus.items():
+            if not wide[side]:
+                continue
             w = b - a
             inner = (xw >= a + 0.25 * w) & (xw < b - 0.25 * w)
             if not np.any(inner):
@@ -344,6 +412,9 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
         metrics["plateau_rho_err"], metrics["plateau_P_err"], metrics["plateau_v_err"] = \
             worst["rho"], worst["P"], worst["v"]
         details["plateau_errors"] = signed
+        if not any(wide.values()):
+            for q in ("rho", "P", "v"):
+                unmeasurable[f"plateau_{q}_err"] = star_reason
 
         near = np.abs(centres - x_contact) <= _BLIP_HALF_WIDTH * h_left
         p_bins = bins["P"][0][near]
@@ -354,6 +425,17 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
         noise = detectors.velocity_noise(xw, p.vel[sel, :dim], (x_contact + 0.25 * w4, x_shock - 0.25 * w4),
                                          sol.u_star, c=c_left)
         metrics["v_noise"] = _finite_or_none(noise.value)
+        if not separated:
+            unmeasurable["P_blip"] = unmeasurable["v_noise"] = star_reason
+        if star_h < _SHOCK_WIDTH_STAR_H:
+            unmeasurable["shock_width"] = (f"the star region is {star_h:.3g} h_R wide at t = {t:.4g}: the width "
+                                           f"detector needs a post-shock plateau (a star region of "
+                                           f"{_SHOCK_WIDTH_STAR_H:g} h_R, from t = "
+                                           f"{t * _SHOCK_WIDTH_STAR_H / star_h if star_h > 0 else math.inf:.3g})")
+        elif edge_h < _SHOCK_WIDTH_EDGE_H:
+            unmeasurable["shock_width"] = (f"the shock is {edge_h:.3g} h_R from the compared window's edge at "
+                                           f"t = {t:.4g}: the width needs {_SHOCK_WIDTH_EDGE_H:g} h_R of "
+                                           "unshocked gas ahead of it")
         front = (xw >= mid_cs) & (xw < min(hi, x_shock + reach))
         if np.count_nonzero(front) >= 4:
             width = detectors.shock_width(xw[front], run["rho"][front], h_right, rho_pre=R.rho,
@@ -366,6 +448,10 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
         details["note"] = (f"wave pattern {sol.left_wave.kind}|{sol.right_wave.kind}: the position, plateau and "
                            "blip metrics are defined for a left rarefaction and a right shock (Sod)")
     metrics["pairing_fraction"] = _pairing(p, scene, dim)
+    for name in unmeasurable:
+        metrics[name] = None
+    details["resolution"] = resolution
+    details["unmeasurable"] = unmeasurable
 
     line_x = np.linspace(lo, hi, 2000)
     line = tube.profile(line_x, t)
@@ -471,14 +557,19 @@ def score_sedov(p: Particles, scene: dict, t: float) -> Score:
                                 if np.any(l1_sel) else None)
     strong = (gamma + 1.0) / (gamma - 1.0)
     metrics["peak_compression"] = run_peak / rho0
-    metrics["peak_compression_ratio"] = run_peak / rho0 / strong
-    metrics["peak_compression_err"] = run_peak / rho0 / strong - 1.0
+    # Against the peak of the exact blast smoothed by the run's own kernel widths, as
+    # the shock radius: at r_s of a few h the smoothing, not the code, sets the peak
+    # (a healthy 16^3 blast peaks at 1.2 rho0, 0.30 of the strong-shock 4).
+    metrics["peak_compression_ratio"] = run_peak / smooth_peak if smooth_peak > 0 else math.nan
+    metrics["peak_compression_err"] = metrics["peak_compression_ratio"] - 1.0
 
     details = {"h0": h0, "h0_from": h_source, "bin_width": dr, "r_max": r_max,
                "shock_radius_exact_sampled": ref_radius, "shock_peak_exact_smoothed": smooth_peak_r,
                "shock_front": run_radius, "shock_front_exact_smoothed": smooth_front,
                "shock_front_ratio": run_radius / smooth_front if smooth_front > 0 else None,
                "strong_shock_compression": strong,
+               "peak_compression_exact_smoothed": smooth_peak / rho0,
+               "peak_compression_strong_ratio": run_peak / rho0 / strong,
                # The binned peak of the exact density at the same particles: the binning's share.
                "peak_compression_exact_sampled": ref_peak / rho0,
                "inject": scene.get("inject")}
@@ -502,6 +593,21 @@ def score_sedov(p: Particles, scene: dict, t: float) -> Score:
         metrics["energy_err"] = None
     details.update(kinetic=kinetic, thermal=thermal, u0=u0, u0_from=u0_from)
     metrics["pairing_fraction"] = _pairing(p, scene, dim)
+
+    # A blast inside one kernel support (r_s < 2 h0) has no profile to measure yet.
+    blast_h = r_s / h0
+    unmeasurable = {}
+    if blast_h < _MIN_BLAST_H:
+        when = t * (_MIN_BLAST_H / blast_h) ** ((dim + 2) / 2.0)  # r_s ~ t^(2/(dim+2))
+        reason = (f"the blast radius is {blast_h:.3g} h0 at t = {t:.4g}, inside one kernel support "
+                  f"(needs {_MIN_BLAST_H:g} h0, from t = {when:.3g})")
+        for name in ("shock_radius_ratio", "shock_radius_err", "L1_rho_radial", "peak_compression_ratio",
+                     "peak_compression_err", "sphericity"):
+            if name in metrics:
+                unmeasurable[name] = reason
+                metrics[name] = None
+    details["resolution"] = {"blast": blast_h}
+    details["unmeasurable"] = unmeasurable
 
     line_r = np.linspace(0.0, r_max, 1500)
     profile = {"r": r_in, "rho": rho_in, "rho_exact": rho_exact, "centres": centres, "mean": mean, "std": std,
@@ -541,30 +647,54 @@ def default_preset(scene: dict) -> str:
     return f"{scene['test']}-{scene['dim']}d"
 
 
-def bounds_for(scene: dict, preset: str | None = None, overrides: dict | None = None) -> tuple[str, dict]:
-    """(preset name, {metric: max |value|}): the preset's bounds with ``overrides`` on top."""
+def bound_value(bound, resolution: dict | None = None) -> float:
+    """A preset bound as a number: constants as they are, :class:`Scaled` ones at ``resolution``."""
+    if isinstance(bound, Scaled):
+        return bound.at((resolution or {}).get(bound.per))
+    return float(bound)
+
+
+def bounds_for(scene: dict, preset: str | None = None, overrides: dict | None = None,
+               resolution: dict | None = None) -> tuple[str, dict]:
+    """(preset name, {metric: max |value|}): the preset's bounds at ``resolution``, ``overrides`` on top.
+
+    ``resolution`` is a score's ``details["resolution"]`` ({"window": ..., "star": ...}
+    for Sod, {"blast": ...} for Sedov); without it the scaled bounds take their value at
+    the coarsest calibrated resolution (the loosest).
+    """
     name = preset or default_preset(scene)
     if preset is not None and preset not in PRESET_BOUNDS:
         raise UserError(f"--preset: {preset!r} is not a known preset; expected one of {', '.join(PRESET_BOUNDS)}")
-    bounds = dict(PRESET_BOUNDS.get(name, {}))
+    bounds = {metric: bound_value(b, resolution) for metric, b in PRESET_BOUNDS.get(name, {}).items()}
     bounds.update(overrides or {})
     return name, bounds
 
 
-def judge(metrics: dict, bounds: dict) -> tuple[str, list]:
+def judge(metrics: dict, bounds: dict, unmeasurable: dict | None = None) -> tuple[str, list]:
     """Verdict "pass"/"fail" and the failures: |value| > max, or a bounded metric not measured.
 
     Each failure is ``{"metric", "value", "max", "by"}`` with ``by`` = |value| - max
-    (None when the metric could not be measured). Bounds on metrics the scene does
-    not have are ignored.
+    (None when the metric could not be measured, then also ``"reason"`` if known).
+    Bounds on metrics the scene does not have are ignored, and so are those in
+    ``unmeasurable`` ({metric: reason}: what the score says cannot be measured at this
+    resolution; see :func:`not_judged`) when the value is None.
     """
+    unmeasurable = unmeasurable or {}
     failures = []
     for name, limit in bounds.items():
         if name not in metrics:
             continue
         value = metrics[name]
         if value is None:
+            if name in unmeasurable:
+                continue
             failures.append({"metric": name, "value": None, "max": limit, "by": None})
         elif abs(value) > limit:
             failures.append({"metric": name, "value": value, "max": limit, "by": abs(value) - limit})
     return ("fail" if failures else "pass"), failures
+
+
+def not_judged(metrics: dict, bounds: dict, unmeasurable: dict | None) -> list:
+    """The bounded metrics :func:`judge` skips: ``[{"metric", "max", "reason"}]``."""
+    return [{"metric": name, "max": limit, "reason": unmeasurable[name]} for name, limit in bounds.items()
+            if name in metrics and metrics[name] is None and name in (unmeasurable or {})]
