@@ -28,12 +28,14 @@ struct CellBatch {
   double radius = 0;                         // every particle within this of the cell is here
   std::vector<uint32_t> j;                   // particle index
   std::vector<double> x, y, z;               // unshifted positions
+  std::vector<double> h;                     // supports (when build is given them)
   std::vector<CellList::Near> near;          // scratch for cells_near
 
   int64_t size() const { return (int64_t)j.size(); }
 
-  // Every particle within `radius` of any point of cell `c`.
-  void build(const CellList& cells, const Vec3Array& pos, int64_t c, double radius_) {
+  // Every particle within `radius` of any point of cell `c` (with its fBall if given).
+  void build(const CellList& cells, const Vec3Array& pos, int64_t c, double radius_,
+             const double* fball = nullptr) {
     radius = radius_;
     const int cc[3] = {(int)(c % cells.ncell[0]), (int)((c / cells.ncell[0]) % cells.ncell[1]),
                        (int)(c / ((int64_t)cells.ncell[0] * cells.ncell[1]))};
@@ -44,7 +46,7 @@ struct CellBatch {
       chi[k] = clo[k] + cells.width[k];
     }
     segments.clear();
-    j.clear(); x.clear(); y.clear(); z.clear();
+    j.clear(); x.clear(); y.clear(); z.clear(); h.clear();
     any_per_pair = false;
     for (int k = 0; k < 3; ++k) {
       per_pair[k] = !near.empty() && near[0].per_pair[k];
@@ -66,6 +68,7 @@ struct CellBatch {
         const int64_t pj = cells.index[q];
         j.push_back((uint32_t)pj);
         x.push_back(pos(pj, 0)); y.push_back(pos(pj, 1)); z.push_back(pos(pj, 2));
+        if (fball) h.push_back(fball[pj]);
       }
       s.end = size();
       for (int k = 0; k < 3; ++k) { s.shift[k] = nc.shift[k]; s.lo[k] = nc.lo[k]; s.hi[k] = nc.hi[k]; }

@@ -19,13 +19,13 @@ struct CellList {
   std::vector<int64_t> start;  // first slot of each cell in `index` (size ncells + 1)
   std::vector<int64_t> index;  // particle indices grouped by cell
   std::vector<int64_t> cell_of;
-  std::vector<double> hmax;   // largest fBall in each cell (for scatter searches)
+  std::vector<double> hmax;   // largest fBall in each cell
   std::vector<double> reach;  // largest fBall of any cell whose supports can touch this cell
 
   // Build for particles at pos with cells no narrower than min_width.
   void build(const Vec3Array& pos, int dim, const double* box, double min_width);
-  // Record each cell's largest support radius, and from it how far a scatter
-  // search from each cell must look; call after build and whenever fBall changes.
+  // Record each cell's largest support radius, and from it how far the supports
+  // around each cell reach (for mark_density_needs); call after build and fBall changes.
   void set_hmax(const ScalarArray& fball);
   int64_t ncells() const { return (int64_t)ncell[0] * ncell[1] * ncell[2]; }
   int64_t cell_index(int cx, int cy, int cz) const { return ((int64_t)cz * ncell[1] + cy) * ncell[0] + cx; }

@@ -242,6 +242,47 @@ struct Solver {
 
 }  // namespace
 
+void mark_density_needs(Particles& p, CellList& cells) {
+  const int64_t n = p.size(), ncells = cells.ncells();
+  std::fill(p.needs_density.begin(), p.needs_density.end(), 0);
+  cells.set_hmax(p.fball);  // reach: how far supports around each cell extend
+  const double* fball = p.fball.data();
+#pragma omp parallel if (n > PARALLEL_MIN)
+  {
+    CellBatch batch;
+    std::vector<uint32_t> k;
+    std::vector<double> dx, dy, dz, r2;
+#pragma omp for schedule(dynamic, 4)
+    for (int64_t c = 0; c < ncells; ++c) {
+      double Hmax = 0.0;
+      for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
+        const int64_t i = cells.index[q];
+        if (p.active[i]) Hmax = std::max(Hmax, fball[i]);
+      }
+      if (Hmax == 0.0) continue;
+      // Within H_i of an active i, or within H_j of j: no H_j here exceeds the cell's reach.
+      const double reach = cells.reach[c];
+      batch.build(cells, p.pos, c, std::max(Hmax, reach), fball);
+      const size_t room = batch.size() + 8;
+      if (k.size() < room) { k.resize(room); dx.resize(room); dy.resize(room); dz.resize(room); r2.resize(room); }
+      for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
+        const int64_t i = cells.index[q];
+        if (!p.active[i]) continue;
+        const double Hi = fball[i], Hi2 = Hi * Hi;
+        const int64_t hits = batch.select(&p.pos(i, 0), std::max(Hi, reach), cells.box, cells.dim, k.data(),
+                                          dx.data(), dy.data(), dz.data(), r2.data());
+        for (int64_t h = 0; h < hits; ++h) {
+          const double Hj = batch.h[k[h]];
+          if (r2[h] < Hi2 || r2[h] < Hj * Hj) {
+#pragma omp atomic write
+            p.needs_density[batch.j[k[h]]] = 1;
+          }
+        }
+      }
+    }
+  }
+}
+
 DensityResult compute_density(Particles& p, NeighbourLists& nb, const CellList& cells, const Kernel& K, const Config& cfg,
                               const IdealGas& eos) {
   // The minimum image is exact only for supports shorter than half the box.

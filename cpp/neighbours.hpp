@@ -18,15 +18,12 @@ struct NeighbourScratch {
   std::vector<CellList::Near> cells;
 };
 
-// With scatter = true the search is for pairs with r < max(radius, H_j): it looks
-// as far as the supports around i reach (CellList::reach) and skips a cell only
-// when out of reach of both radius and the cell's own largest H_j (CellList::hmax).
-template <bool scatter = false, typename Fn>
+template <typename Fn>
 inline void for_each_neighbour(const CellList& cells, const Vec3Array& pos, int64_t i, double radius,
                                NeighbourScratch& scratch, Fn&& fn) {
   int c[3];
   cells.coords_of(&pos(i, 0), c);
-  const double search = scatter ? std::max(radius, cells.reach[cells.cell_index(c[0], c[1], c[2])]) : radius;
+  const double search = radius;
   int key[6] = {c[0], c[1], c[2], 0, 0, 0};
   for (int k = 0; k < cells.dim; ++k) key[3 + k] = (int)std::ceil(search / cells.width[k]);
   bool same = scratch.owner == &cells;
@@ -47,12 +44,7 @@ inline void for_each_neighbour(const CellList& cells, const Vec3Array& pos, int6
       const double g = xi[k] < nc.lo[k] ? nc.lo[k] - xi[k] : (xi[k] > nc.hi[k] ? xi[k] - nc.hi[k] : 0.0);
       gap2 += g * g;
     }
-    if (scatter) {
-      const double cell_reach = std::max(radius, cells.hmax[nc.cell]);
-      if (gap2 >= cell_reach * cell_reach) continue;
-    } else if (gap2 >= r2max) {
-      continue;
-    }
+    if (gap2 >= r2max) continue;
     const int64_t end = cells.start[nc.cell + 1];
     for (int64_t s = cells.start[nc.cell]; s < end; ++s) {
       const int64_t j = cells.index[s];
@@ -66,7 +58,7 @@ inline void for_each_neighbour(const CellList& cells, const Vec3Array& pos, int6
         d[k] = dx;
       }
       const double r2 = norm2(d);
-      if (scatter || r2 < r2max) fn(j, d, r2);
+      if (r2 < r2max) fn(j, d, r2);
     }
   }
 }

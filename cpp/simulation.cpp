@@ -81,7 +81,6 @@ void Simulation::rebuild_cells() {
   auto mid = h.begin() + h.size() / 2;
   std::nth_element(h.begin(), mid, h.end());
   cells_.build(p_.pos, cfg_.dim, cfg_.box, 1.1 * *mid);
-  cells_.set_hmax(p_.fball);
 }
 
 void Simulation::sort_by_cell() {
@@ -114,7 +113,6 @@ void Simulation::density_pass(const char* when, bool cells_current) {
   phase_ = when;
   if (!cells_current) rebuild_cells();
   DensityResult res = sph::compute_density(p_, nb_, cells_, kernel_, cfg_, eos_);
-  cells_.set_hmax(p_.fball);  // supports changed: scatter searches must see the new ones
   nb_.gather_valid = std::all_of(p_.needs_density.begin(), p_.needs_density.end(), [](uint8_t x) { return x != 0; });
   density_interactions += res.interactions;
   if (res.failed >= 0) fault(res.failed, res.failure);
@@ -286,24 +284,8 @@ StepStats Simulation::step(double dDelta) {
     if (nactive == n) {
       std::fill(p_.needs_density.begin(), p_.needs_density.end(), 1);
     } else {
-      std::fill(p_.needs_density.begin(), p_.needs_density.end(), 0);
       rebuild_cells();
-#pragma omp parallel if (n > PARALLEL_MIN)
-      {
-        NeighbourScratch scratch;
-#pragma omp for schedule(dynamic, 64)
-        for (int64_t i = 0; i < n; ++i) {
-          if (!p_.active[i]) continue;
-          const double Hi = p_.fball[i];
-          for_each_neighbour<true>(cells_, p_.pos, i, Hi, scratch, [&](int64_t j, const double*, double r2) {
-            const double Hj = p_.fball[j];
-            if (r2 < Hi * Hi || r2 < Hj * Hj) {
-#pragma omp atomic write
-              p_.needs_density[j] = 1;
-            }
-          });
-        }
-      }
+      mark_density_needs(p_, cells_);
     }
     density_pass("density", nactive != n);  // a partial substep built the cells to mark neighbours
     force_pass("forces");

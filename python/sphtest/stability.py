@@ -415,7 +415,7 @@ def run_random_ic(case: Case, variant: Variant, ctx: Context) -> Outcome:
         also["fault"] = run.fault
     else:
         result, figures = scored(run, folder, variant)
-        bounds = score.PRESET_BOUNDS["sod-2d"]
+        _, bounds = score.bounds_for({}, "sod-2d", resolution=result.details.get("resolution"))
         also.update(L1_rho=result.metrics["L1_rho"], L1_rho_bound=bounds["L1_rho"],
                     L1_P=result.metrics["L1_P"], v_noise=result.metrics["v_noise"])
     return Outcome("fails" if noise > case.threshold else "passes", noise, also, {}, figures)

@@ -147,11 +147,14 @@ def report_text(record: dict) -> str:
         h_right = f", shock in h_R = {d['h_right']:.4g}" if d.get("h_right") else ""
         lines.append(f"  positions in units of h_L = {d['h_left']:.4g} (from {d['h_left_from']}){h_right}; "
                      f"window {d['window']}")
+    if record.get("resolution"):
+        lines.append("  resolution: " + resolution_text(record["resolution"]) + " (preset bounds scale with it)")
     lines.append(f"  {'metric':<24}{'value':>12}{'max |value|':>14}  status")
     failed = {f["metric"]: f for f in record["failures"]}
+    skipped = {f["metric"] for f in record.get("not_judged", [])}
     for name, value in record["metrics"].items():
         bound = record["bounds"].get(name)
-        status = "" if bound is None else ("FAIL" if name in failed else "ok")
+        status = "" if bound is None else ("FAIL" if name in failed else ("not judged" if name in skipped else "ok"))
         lines.append(f"  {name:<24}{_format(value):>12}{_format(bound) if bound is not None else '':>14}  {status}")
     if record["verdict"] == "pass":
         lines.append("  verdict: PASS")
@@ -159,13 +162,28 @@ def report_text(record: dict) -> str:
         lines.append("  verdict: FAIL")
         for f in record["failures"]:
             lines.append("    " + failure_line(f))
+    if skipped:
+        lines.append("  not judged (not measurable at this resolution, not a failure):")
+        for f in record["not_judged"]:
+            lines.append(f"    {f['metric']}: {f['reason']}")
     return "\n".join(lines)
+
+
+_RESOLUTION_WORDS = {"window": "compared window {:.4g} h_L", "star": "star region {:.3g} h_R",
+                     "blast": "blast radius {:.3g} h0"}
+
+
+def resolution_text(resolution: dict) -> str:
+    """``compared window 200 h_L, star region 3.55 h_R`` from a score's resolution."""
+    return ", ".join(_RESOLUTION_WORDS.get(k, k + " {:.4g}").format(v) for k, v in resolution.items()
+                     if v is not None)
 
 
 def failure_line(failure: dict) -> str:
     """One line saying which metric failed and by how much."""
     if failure["value"] is None:
-        return f"{failure['metric']}: could not be measured (bound {failure['max']:g})"
+        why = f": {failure['reason']}" if failure.get("reason") else ""
+        return f"{failure['metric']}: could not be measured (bound {failure['max']:g}){why}"
     excess = failure["by"]
     rel = f", {100 * excess / failure['max']:.0f}% over" if failure["max"] > 0 else ""
     return (f"{failure['metric']} = {failure['value']:.4g}: |value| exceeds {failure['max']:g} "
@@ -194,8 +212,16 @@ def compare_snapshot(path: Path, scene: dict, preset: str | None, overrides: dic
             raise UserError(f"--max: {name!r} is not a metric of a {here['test']} scene; "
                             f"expected one of {', '.join(known)}")
     result = score.score_snapshot(snap, here)
-    preset_name, bounds = score.bounds_for(here, preset, overrides)
-    verdict, failures = score.judge(result.metrics, bounds)
+    resolution = result.details.get("resolution")
+    preset_name, bounds = score.bounds_for(here, preset, overrides, resolution=resolution)
+    # A preset bound on a metric this snapshot's resolution cannot measure is not judged
+    # (and said so); one asked for with --max is, and fails with the reason.
+    unmeasurable = result.details.get("unmeasurable") or {}
+    skipped = {k: v for k, v in unmeasurable.items() if k not in overrides}
+    verdict, failures = score.judge(result.metrics, bounds, skipped)
+    for failure in failures:
+        if failure["value"] is None and failure["metric"] in unmeasurable:
+            failure["reason"] = unmeasurable[failure["metric"]]
     run = run_info(path, snap.time)
     record = plain({
         "snapshot": str(path),
@@ -204,6 +230,7 @@ def compare_snapshot(path: Path, scene: dict, preset: str | None, overrides: dic
         "time": here["elapsed"], "header_time": snap.time, "n_particles": snap.n_gas,
         "preset": preset_name, "metrics": result.metrics, "bounds": bounds, "verdict": verdict,
         "failed": [f["metric"] for f in failures], "failures": failures,
+        "resolution": resolution, "not_judged": score.not_judged(result.metrics, bounds, skipped),
         "code": run["code"], "parameters": run_parameters(path),
         "provenance": {"sphtest_version": __version__, "git_revision": _git_revision(),
                        "n_particles": snap.n_gas, "run_wall_seconds": run["wall_seconds"], "run_log": run["log"],
@@ -235,9 +262,14 @@ def command(snapshots, sidecar, json_out, maxima, plot_dir, preset, quiet):
     (Sedov-Taylor blast). Time = header time - the scene's t0 (code units); temperatures (K) are
     turned into u and P with the sidecar's units, gamma and mean molecular weight.
 
-    Prints a table of metrics and bounds per snapshot. Exit status 0 when every bounded metric
-    is within its bound, 1 when one is not (the report names it and by how much), 2 on bad input.
-    Snapshots at t0 or after the Sod tube's waves meet are skipped with a note.
+    Prints a table of metrics and bounds per snapshot. The preset's bounds scale with the
+    snapshot's resolution (Sod: the compared window in h_L and the star region in h_R; Sedov:
+    the blast radius in h0), calibrated on sphtest's own healthy runs (see sphtest.score). A
+    metric the resolution cannot resolve yet (e.g. a shock width before a post-shock plateau
+    forms) is reported as not judged, with the reason, instead of failing; with --max it fails.
+    Exit status 0 when every judged metric is within its bound, 1 when one is not (the report
+    names it and by how much), 2 on bad input. Snapshots at t0 or after the Sod tube's waves
+    meet are skipped with a note.
     """
     overrides = dict(_parse_bound(text) for text in maxima)
     if preset is not None and preset not in score.PRESET_BOUNDS:
