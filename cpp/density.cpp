@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <vector>
 
@@ -30,6 +31,9 @@ void update_thermo(Particles& p, const IdealGas& eos, int64_t i) {
 }
 
 namespace {
+
+// Interleaved partial sums of the per-particle loops (vector width of AVX-512 doubles).
+constexpr int LANES = 8;
 
 double half_min_box(const Config& cfg) {
   double m = cfg.box[0];
@@ -70,39 +74,59 @@ struct Solver {
     s.R = R;
     const double* xi = &p.pos(i, 0);
     if (R <= s.batch.radius) {
-      s.reserve(s.batch.size() + 8);  // select writes up to 8 past its last hit
+      s.reserve(s.batch.size() + LANES);  // select writes up to 8 past its last hit; padding
       s.n = s.batch.select(xi, R, cells.box, cfg.dim, s.k.data(), s.dx.data(), s.dy.data(), s.dz.data(),
                            s.r2.data());
       for (int64_t c = 0; c < s.n; ++c) s.j[c] = s.batch.j[s.k[c]];
     } else {
       s.n = 0;
       for_each_neighbour(cells, p.pos, i, R, s.walk, [&](int64_t j, const double* d, double r2) {
-        s.reserve(s.n + 1);
+        s.reserve(s.n + LANES);
         s.j[s.n] = (uint32_t)j; s.dx[s.n] = d[0]; s.dy[s.n] = d[1]; s.dz[s.n] = d[2]; s.r2[s.n] = r2;
         ++s.n;
       });
     }
     for (int64_t c = 0; c < s.n; ++c) s.r[c] = std::sqrt(s.r2[c]);
+    // Pad to whole lanes with entries outside every support (they add exact zeros).
+    for (int64_t c = s.n; c < padded(s.n); ++c) {
+      s.r2[c] = s.r[c] = std::numeric_limits<double>::infinity();
+      s.j[c] = (uint32_t)i;
+      s.dx[c] = s.dy[c] = s.dz[c] = 0.0;
+    }
   }
 
+  static int64_t padded(int64_t n) { return (n + LANES - 1) / LANES * LANES; }
+
   // sum_j w and sum_j (d w + q dw/dq) over the candidates inside H; w, dw kept.
+  // Sums run in LANES interleaved partial sums (a fixed order, so the result does
+  // not depend on threads) that the compiler keeps in vector registers.
   template <int KT>
   void kernel_sums(double H, Scratch& s, double& sw, double& sdq, int64_t& count) const {
     const double iH = 1.0 / H, dim = cfg.dim, H2 = H * H;
+    double swl[LANES] = {}, sdl[LANES] = {};
+    int64_t cl[LANES] = {};
+    const double* r2 = s.r2.data();
+    const double* r = s.r.data();
+    double* ws = s.w.data();
+    double* dws = s.dw.data();
+    const int64_t np = padded(s.n);
+    for (int64_t c0 = 0; c0 < np; c0 += LANES) {
+      for (int l = 0; l < LANES; ++l) {
+        const int64_t c = c0 + l;
+        const bool in = r2[c] < H2;  // the membership test of every list: r^2 < H^2
+        const double q = in ? r[c] * iH : 1.0;
+        double w, dw;
+        kernel_w_dw(KT, q, w, dw);  // zero at q >= 1
+        swl[l] += w;
+        sdl[l] += dim * w + q * dw;
+        cl[l] += in;
+        ws[c] = w;
+        dws[c] = dw;
+      }
+    }
     sw = sdq = 0.0;
     count = 0;
-    for (int64_t c = 0; c < s.n; ++c) {
-      double w = 0.0, dw = 0.0;
-      if (s.r2[c] < H2) {  // the membership test of every list: r^2 < H^2
-        const double q = s.r[c] * iH;
-        kernel_w_dw(KT, q, w, dw);
-        sdq += dim * w + q * dw;
-        ++count;
-      }
-      sw += w;
-      s.w[c] = w;
-      s.dw[c] = dw;
-    }
+    for (int l = 0; l < LANES; ++l) { sw += swl[l]; sdq += sdl[l]; count += cl[l]; }
   }
 
   // Solve H, then rho, Omega, div v and |curl v| of particle i.
@@ -175,22 +199,36 @@ struct Solver {
     std::vector<uint32_t>& list = nb.gather[i];
     list.clear();
     const double H2 = H * H;
-    for (int64_t c = 0; c < s.n; ++c) {
-      if (!(s.r2[c] < H2)) continue;
-      const uint32_t j = s.j[c];
-      list.push_back(j);
-      const double m = p.mass[j], w = s.w[c], dw = s.dw[c], r = s.r[c];
-      rho += m * w;
-      drho += m * (dim * w + r * iH * dw);
-      if (r > 0) {
-        const double g = m * dw / r;  // m grad_i W / (C / H^(d+1)) = g * d
-        const double* vj = &p.vpred(j, 0);
-        const double dvx = vj[0] - vi[0], dvy = vj[1] - vi[1], dvz = vj[2] - vi[2];
-        const double ex = s.dx[c], ey = s.dy[c], ez = s.dz[c];
-        dv += g * (dvx * ex + dvy * ey + dvz * ez);
-        cv0 += g * (dvy * ez - dvz * ey);
-        cv1 += g * (dvz * ex - dvx * ez);
-        cv2 += g * (dvx * ey - dvy * ex);
+    for (int64_t c = 0; c < s.n; ++c)
+      if (s.r2[c] < H2) list.push_back(s.j[c]);
+    {
+      // w and dw are zero outside H (and on the padding), so every term there is 0.
+      double l_rho[LANES] = {}, l_drho[LANES] = {}, l_dv[LANES] = {}, l_c0[LANES] = {}, l_c1[LANES] = {},
+             l_c2[LANES] = {};
+      const double* mass = p.mass.data();
+      const double* vp = p.vpred.data();
+      const int64_t np = padded(s.n);
+      for (int64_t c0 = 0; c0 < np; c0 += LANES) {
+        for (int l = 0; l < LANES; ++l) {
+          const int64_t c = c0 + l;
+          const uint32_t j = s.j[c];
+          const double m = mass[j], w = s.w[c], dw = s.dw[c], r = s.r[c];
+          const bool in = s.r2[c] < H2;
+          l_rho[l] += m * w;
+          l_drho[l] += m * (dim * w + (in ? r * iH : 1.0) * dw);
+          // m grad_i W / (C / H^(d+1)) = g * d; nothing from i itself (r = 0).
+          const double g = (in && r > 0) ? m * dw / r : 0.0;
+          const double dvx = vp[3 * j] - vi[0], dvy = vp[3 * j + 1] - vi[1], dvz = vp[3 * j + 2] - vi[2];
+          const double ex = s.dx[c], ey = s.dy[c], ez = s.dz[c];
+          l_dv[l] += g * (dvx * ex + dvy * ey + dvz * ez);
+          l_c0[l] += g * (dvy * ez - dvz * ey);
+          l_c1[l] += g * (dvz * ex - dvx * ez);
+          l_c2[l] += g * (dvx * ey - dvy * ex);
+        }
+      }
+      for (int l = 0; l < LANES; ++l) {
+        rho += l_rho[l]; drho += l_drho[l]; dv += l_dv[l];
+        cv0 += l_c0[l]; cv1 += l_c1[l]; cv2 += l_c2[l];
       }
     }
     interactions += count;
