@@ -45,6 +45,8 @@ struct CellBatch {
       clo[k] = -0.5 * cells.box[k] + cc[k] * cells.width[k];
       chi[k] = clo[k] + cells.width[k];
     }
+    // A hair beyond the radius: rounding in the shifted coordinates must not drop a pair.
+    const double keep2 = radius * radius * (1.0 + 1e-12);
     segments.clear();
     j.clear(); x.clear(); y.clear(); z.clear(); h.clear();
     any_per_pair = false;
@@ -64,13 +66,26 @@ struct CellBatch {
       if (b == e) continue;
       Segment s;
       s.begin = size();
+      // Only the particles within reach of the cell itself: a near cell is often
+      // only partly in range (the corners of the 3x3x3 block, the outer layer of 5x5x5).
+      bool test[3];
+      for (int k = 0; k < 3; ++k) test[k] = k < cells.dim && !nc.per_pair[k];
       for (int64_t q = b; q < e; ++q) {
         const int64_t pj = cells.index[q];
+        double g2 = 0.0;
+        for (int k = 0; k < 3; ++k) {
+          if (!test[k]) continue;
+          const double xk = pos(pj, k) + nc.shift[k];
+          const double g = xk < clo[k] ? clo[k] - xk : (xk > chi[k] ? xk - chi[k] : 0.0);
+          g2 += g * g;
+        }
+        if (g2 >= keep2) continue;
         j.push_back((uint32_t)pj);
         x.push_back(pos(pj, 0)); y.push_back(pos(pj, 1)); z.push_back(pos(pj, 2));
         if (fball) h.push_back(fball[pj]);
       }
       s.end = size();
+      if (s.end == s.begin) continue;
       for (int k = 0; k < 3; ++k) { s.shift[k] = nc.shift[k]; s.lo[k] = nc.lo[k]; s.hi[k] = nc.hi[k]; }
       segments.push_back(s);
     }
