@@ -49,15 +49,39 @@ void CellList::set_hmax(const ScalarArray& fball) {
   hmax.assign(nc, 0.0);
   for (int64_t i = 0; i < (int64_t)cell_of.size(); ++i) hmax[cell_of[i]] = std::max(hmax[cell_of[i]], fball[i]);
   // A cell's supports reach every cell within its hmax: spread the maximum there,
-  // so a scatter search looks as far as the supports around it need, not as far
-  // as the largest support anywhere (a hot Sedov centre, the thin side of a tube).
-  reach.assign(nc, 0.0);
-  std::vector<Near> near;
+  // so a search for the supports around a cell looks as far as they need, not as
+  // far as the largest support anywhere (a hot Sedov centre, the thin side of a tube).
+  // Most supports reach only the adjacent cells: a 3x3x3 maximum filter, one axis
+  // at a time; the few that reach further are spread cell by cell.
+  double wmin = width[0];
+  for (int k = 1; k < dim; ++k) wmin = std::min(wmin, width[k]);
+  reach.resize(nc);
+  std::vector<int64_t> far;
   for (int64_t c = 0; c < nc; ++c) {
-    if (hmax[c] <= 0) continue;
+    const bool adjacent = hmax[c] <= wmin;
+    reach[c] = adjacent ? hmax[c] : 0.0;
+    if (!adjacent) far.push_back(c);
+  }
+  std::vector<double> line;
+  for (int k = 0; k < dim; ++k) {
+    const int64_t n = ncell[k];
+    if (n == 1) continue;
+    const int64_t stride = k == 0 ? 1 : (k == 1 ? ncell[0] : (int64_t)ncell[0] * ncell[1]);
+    line.resize(n);
+    for (int64_t base = 0; base < nc; ++base) {
+      if ((base / stride) % n != 0) continue;  // one line per start cell
+      for (int64_t v = 0; v < n; ++v) line[v] = reach[base + v * stride];
+      for (int64_t v = 0; v < n; ++v) {
+        const double lo = line[(v + n - 1) % n], hi = line[(v + 1) % n];
+        reach[base + v * stride] = std::max({line[v], lo, hi});
+      }
+    }
+  }
+  std::vector<Near> near;
+  for (int64_t c : far) {
     const int cc[3] = {(int)(c % ncell[0]), (int)((c / ncell[0]) % ncell[1]), (int)(c / ((int64_t)ncell[0] * ncell[1]))};
     cells_near(cc, hmax[c], near);
-    for (const Near& n : near) reach[n.cell] = std::max(reach[n.cell], hmax[c]);
+    for (const Near& nb : near) reach[nb.cell] = std::max(reach[nb.cell], hmax[c]);
   }
 }
 

@@ -74,16 +74,16 @@ Simulation::Simulation(const Vec3Array& pos, const Vec3Array& vel, const ScalarA
 }
 
 // Cells as wide as the density search around a typical support (1.1 x the median
-// fBall, the first gather radius), so it walks 27 cells: particles with larger
-// supports walk more cells, and scatter searches skip cells by their largest H.
-void Simulation::rebuild_cells() {
+// fBall at the last sort, the first gather radius), so a cell's batch spans 27
+// cells; cells holding larger supports span more.
+void Simulation::rebuild_cells() { cells_.build(p_.pos, cfg_.dim, cfg_.box, cell_width_); }
+
+void Simulation::sort_by_cell() {
+  // The width follows the supports once a base step (a substep's rebuild keeps it).
   std::vector<double> h(p_.fball.data(), p_.fball.data() + p_.size());
   auto mid = h.begin() + h.size() / 2;
   std::nth_element(h.begin(), mid, h.end());
-  cells_.build(p_.pos, cfg_.dim, cfg_.box, 1.1 * *mid);
-}
-
-void Simulation::sort_by_cell() {
+  cell_width_ = 1.1 * *mid;
   rebuild_cells();
   p_.permute(cells_.index);
   nb_.permute(cells_.index);

@@ -70,6 +70,7 @@ class Simulation {
   NeighbourLists nb_;
   ForceScratch force_scratch_;
   CellList cells_;
+  double cell_width_ = 0;  // 1.1 x the median fBall at the last sort
   double time_ = 0, saved_time_ = 0;
   int64_t steps_ = 0;
   bool forces_ready_ = false, density_ready_ = false;
