@@ -48,47 +48,60 @@ struct CellBatch {
     // A hair beyond the radius: rounding in the shifted coordinates must not drop a pair.
     const double keep2 = radius * radius * (1.0 + 1e-12);
     segments.clear();
-    j.clear(); x.clear(); y.clear(); z.clear(); h.clear();
     any_per_pair = false;
     for (int k = 0; k < 3; ++k) {
       per_pair[k] = !near.empty() && near[0].per_pair[k];
       any_per_pair = any_per_pair || per_pair[k];
     }
+    int64_t room = 0;
+    for (const CellList::Near& nc : near) room += cells.start[nc.cell + 1] - cells.start[nc.cell];
+    j.resize(room); x.resize(room); y.resize(room); z.resize(room);
+    if (fball) h.resize(room);
+    int64_t n = 0;
     for (const CellList::Near& nc : near) {
-      double gap2 = 0.0;  // between the two cells' boxes
+      double gap2 = 0.0, far2 = 0.0;  // distances of the near cell's nearest and farthest points to this cell's box
       for (int k = 0; k < cells.dim; ++k) {
         if (nc.per_pair[k]) continue;
         const double g = std::max({0.0, nc.lo[k] - chi[k], clo[k] - nc.hi[k]});
+        const double f = std::max({0.0, clo[k] - nc.lo[k], nc.hi[k] - chi[k]});
         gap2 += g * g;
+        far2 += f * f;
       }
       if (gap2 >= radius * radius) continue;
       const int64_t b = cells.start[nc.cell], e = cells.start[nc.cell + 1];
       if (b == e) continue;
       Segment s;
-      s.begin = size();
-      // Only the particles within reach of the cell itself: a near cell is often
-      // only partly in range (the corners of the 3x3x3 block, the outer layer of 5x5x5).
+      s.begin = n;
+      // A near cell only partly in reach (the corners of a 3x3x3 block, the outer
+      // layer of 5x5x5) keeps only its particles within reach of this cell's box.
+      const bool whole = far2 < radius * radius;
       bool test[3];
       for (int k = 0; k < 3; ++k) test[k] = k < cells.dim && !nc.per_pair[k];
       for (int64_t q = b; q < e; ++q) {
         const int64_t pj = cells.index[q];
-        double g2 = 0.0;
-        for (int k = 0; k < 3; ++k) {
-          if (!test[k]) continue;
-          const double xk = pos(pj, k) + nc.shift[k];
-          const double g = xk < clo[k] ? clo[k] - xk : (xk > chi[k] ? xk - chi[k] : 0.0);
-          g2 += g * g;
+        const double px = pos(pj, 0), py = pos(pj, 1), pz = pos(pj, 2);
+        bool keep = true;
+        if (!whole) {
+          const double pk[3] = {px, py, pz};
+          double g2 = 0.0;
+          for (int k = 0; k < 3; ++k) {
+            const double xk = pk[k] + nc.shift[k];
+            const double g = !test[k] ? 0.0 : (xk < clo[k] ? clo[k] - xk : (xk > chi[k] ? xk - chi[k] : 0.0));
+            g2 += g * g;
+          }
+          keep = g2 < keep2;
         }
-        if (g2 >= keep2) continue;
-        j.push_back((uint32_t)pj);
-        x.push_back(pos(pj, 0)); y.push_back(pos(pj, 1)); z.push_back(pos(pj, 2));
-        if (fball) h.push_back(fball[pj]);
+        j[n] = (uint32_t)pj; x[n] = px; y[n] = py; z[n] = pz;
+        if (fball) h[n] = fball[pj];
+        n += keep;
       }
-      s.end = size();
+      s.end = n;
       if (s.end == s.begin) continue;
       for (int k = 0; k < 3; ++k) { s.shift[k] = nc.shift[k]; s.lo[k] = nc.lo[k]; s.hi[k] = nc.hi[k]; }
       segments.push_back(s);
     }
+    j.resize(n); x.resize(n); y.resize(n); z.resize(n);
+    if (fball) h.resize(n);
   }
 
   // The batch entries k closer than R to point xi (R <= radius), in batch order,
