@@ -32,6 +32,12 @@ py::dict stats_dict(const StepStats& st) {
   d["density_interactions"] = st.density_interactions;
   d["force_interactions"] = st.force_interactions;
   d["particle_updates"] = st.particle_updates;
+  py::dict phases;
+  for (int k = 0; k < PHASE_COUNT; ++k) phases[PHASE_NAMES[k]] = st.phase_seconds[k];
+  d["phase_seconds"] = phases;
+  d["kinetic"] = st.totals.kinetic;
+  d["thermal"] = st.totals.thermal;
+  d["momentum"] = std::vector<double>(st.totals.momentum, st.totals.momentum + 3);
   return d;
 }
 
@@ -111,6 +117,14 @@ PYBIND11_MODULE(_engine, m) {
            }, py::arg("dDelta"))
       .def("set_u", &Simulation::set_u, py::arg("u"))
       .def("set_vel", &Simulation::set_vel, py::arg("vel"))
+      .def("totals", [](const Simulation& s) {
+             const Totals t = s.totals();
+             py::dict d;
+             d["kinetic"] = t.kinetic;
+             d["thermal"] = t.thermal;
+             d["momentum"] = std::vector<double>(t.momentum, t.momentum + 3);
+             return d;
+           })
       .def("restore", &Simulation::restore, py::arg("time"), py::arg("steps"))
       .def_property_readonly("time", &Simulation::time)
       .def_property_readonly("steps_done", &Simulation::steps_done)

@@ -1,6 +1,7 @@
 #include "simulation.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <sstream>
 
@@ -29,6 +30,14 @@ std::string fmt(double x) {
 }
 
 const char* AXIS[3] = {"x", "y", "z"};
+
+// Adds the seconds of its scope to a phase counter.
+struct PhaseTimer {
+  double& total;
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+  explicit PhaseTimer(double& t) : total(t) {}
+  ~PhaseTimer() { total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); }
+};
 
 }  // namespace
 
@@ -76,7 +85,10 @@ Simulation::Simulation(const Vec3Array& pos, const Vec3Array& vel, const ScalarA
 // Cells as wide as the density search around a typical support (1.1 x the median
 // fBall at the last sort, the first gather radius), so a cell's batch spans 27
 // cells; cells holding larger supports span more.
-void Simulation::rebuild_cells() { cells_.build(p_.pos, cfg_.dim, cfg_.box, cell_width_); }
+void Simulation::rebuild_cells() {
+  PhaseTimer timer(phase_seconds_[PHASE_CELLS]);
+  cells_.build(p_.pos, cfg_.dim, cfg_.box, cell_width_);
+}
 
 void Simulation::sort_by_cell() {
   // The width follows the supports once a base step (a substep's rebuild keeps it).
@@ -85,9 +97,35 @@ void Simulation::sort_by_cell() {
   std::nth_element(h.begin(), mid, h.end());
   cell_width_ = 1.1 * *mid;
   rebuild_cells();
-  p_.permute(cells_.index);
-  nb_.permute(cells_.index);
+  {
+    PhaseTimer timer(phase_seconds_[PHASE_CELLS]);
+    p_.permute(cells_.index);
+    nb_.permute(cells_.index);
+  }
   rebuild_cells();
+}
+
+Totals Simulation::totals() const {
+  const int64_t n = p_.size(), chunk = 4096, nchunks = (n + chunk - 1) / chunk;
+  std::vector<Totals> part(nchunks);
+#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
+  for (int64_t b = 0; b < nchunks; ++b) {
+    Totals& t = part[b];
+    for (int64_t i = b * chunk; i < std::min(n, (b + 1) * chunk); ++i) {
+      const double m = p_.mass[i];
+      const double vx = p_.vel(i, 0), vy = p_.vel(i, 1), vz = p_.vel(i, 2);
+      t.kinetic += 0.5 * m * (vx * vx + vy * vy + vz * vz);
+      t.thermal += m * p_.u[i];
+      t.momentum[0] += m * vx; t.momentum[1] += m * vy; t.momentum[2] += m * vz;
+    }
+  }
+  Totals sum;
+  for (const Totals& t : part) {
+    sum.kinetic += t.kinetic;
+    sum.thermal += t.thermal;
+    for (int k = 0; k < 3; ++k) sum.momentum[k] += t.momentum[k];
+  }
+  return sum;
 }
 
 [[noreturn]] void Simulation::fault(int64_t i, const std::string& what) {
@@ -112,7 +150,11 @@ void Simulation::restore_and_throw(const std::string& msg) {
 void Simulation::density_pass(const char* when, bool cells_current) {
   phase_ = when;
   if (!cells_current) rebuild_cells();
-  DensityResult res = sph::compute_density(p_, nb_, cells_, kernel_, cfg_, eos_);
+  DensityResult res;
+  {
+    PhaseTimer timer(phase_seconds_[PHASE_DENSITY]);
+    res = sph::compute_density(p_, nb_, cells_, kernel_, cfg_, eos_);
+  }
   nb_.gather_valid = std::all_of(p_.needs_density.begin(), p_.needs_density.end(), [](uint8_t x) { return x != 0; });
   density_interactions += res.interactions;
   if (res.failed >= 0) fault(res.failed, res.failure);
@@ -180,7 +222,11 @@ void Simulation::restore(double time, int64_t steps) {
 
 void Simulation::force_pass(const char* when) {
   phase_ = when;
-  ForceResult res = sph::compute_forces(p_, nb_, kernel_, cfg_, eos_, force_scratch_);
+  ForceResult res;
+  {
+    PhaseTimer timer(phase_seconds_[PHASE_FORCES]);
+    res = sph::compute_forces(p_, nb_, kernel_, cfg_, eos_, force_scratch_);
+  }
   force_interactions += res.interactions;
   particle_updates += res.updates;
   for (int64_t i = 0; i < p_.size(); ++i) {
@@ -218,6 +264,9 @@ void Simulation::wrap_and_check_drift(double dt) {
 
 StepStats Simulation::step(double dDelta) {
   if (!(dDelta > 0)) throw std::invalid_argument("dDelta must be positive");
+  const auto started = std::chrono::steady_clock::now();
+  double phase_before[PHASE_COUNT];
+  std::copy(phase_seconds_, phase_seconds_ + PHASE_COUNT, phase_before);
   const int64_t n = p_.size();
   // A first force pass needs every particle's list current (not so after set_u or
   // set_vel following a partial substep, or after a restore).
@@ -285,6 +334,7 @@ StepStats Simulation::step(double dDelta) {
       std::fill(p_.needs_density.begin(), p_.needs_density.end(), 1);
     } else {
       rebuild_cells();
+      PhaseTimer timer(phase_seconds_[PHASE_MARKING]);
       mark_density_needs(p_, cells_);
     }
     density_pass("density", nactive != n);  // a partial substep built the cells to mark neighbours
@@ -349,6 +399,15 @@ StepStats Simulation::step(double dDelta) {
   st.force_interactions = force_interactions - f0;
   st.particle_updates = particle_updates - u0;
   sort_by_cell();
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  double timed = 0;
+  for (int k = 0; k < PHASE_COUNT; ++k) {
+    if (k == PHASE_INTEGRATE) continue;
+    st.phase_seconds[k] = phase_seconds_[k] - phase_before[k];
+    timed += st.phase_seconds[k];
+  }
+  st.phase_seconds[PHASE_INTEGRATE] = st.seconds - timed;  // kicks, drift, rungs, limiter, bookkeeping
+  st.totals = totals();
   return st;
 }
 

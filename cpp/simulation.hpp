@@ -21,11 +21,22 @@ struct SimulationFault : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Where a base step's time went (seconds), for profiles without a profiler.
+enum Phase { PHASE_CELLS, PHASE_MARKING, PHASE_DENSITY, PHASE_FORCES, PHASE_INTEGRATE, PHASE_COUNT };
+constexpr const char* PHASE_NAMES[PHASE_COUNT] = {"cells", "marking", "density", "forces", "integrate"};
+
+struct Totals {
+  double kinetic = 0, thermal = 0, momentum[3] = {0, 0, 0};
+};
+
 struct StepStats {
   double time = 0, dt_min = 0, dt_max = 0;
   int substeps = 0;
   std::vector<int64_t> rung_histogram;
   int64_t density_interactions = 0, force_interactions = 0, particle_updates = 0;
+  double phase_seconds[PHASE_COUNT] = {0, 0, 0, 0, 0};
+  double seconds = 0;  // the whole step
+  Totals totals;       // at the end of the step
 };
 
 class Simulation {
@@ -43,6 +54,9 @@ class Simulation {
   // Replace u (internal order) at fixed density, e.g. to re-place particles on an isentrope.
   void set_u(const ScalarArray& u);
   void set_vel(const Vec3Array& vel);
+  // Kinetic and thermal energy and momentum, summed in fixed chunks (the same
+  // bits on any number of threads).
+  Totals totals() const;
   // Continue from a checkpoint whose arrays were written into this object's
   // buffers (all of them, internal order): only the bookkeeping is restored here.
   void restore(double time, int64_t steps);
@@ -76,6 +90,7 @@ class Simulation {
   bool forces_ready_ = false, density_ready_ = false;
   bool ent_ready_ = false;
   const char* phase_ = "";
+  double phase_seconds_[PHASE_COUNT] = {0, 0, 0, 0, 0};  // accumulated over the run
 };
 
 }  // namespace sph

@@ -103,6 +103,9 @@ class StepRecord:
     total: float = 0.0
     momentum: list = field(default_factory=list)
     wall_seconds: float = 0.0
+    # Seconds of the step by engine phase: cells (builds and the re-sort), marking
+    # (whose density a partial substep needs), density, forces, integrate (the rest).
+    phase_seconds: dict = field(default_factory=dict)
 
 
 def _threads(requested: int) -> int:
@@ -165,9 +168,7 @@ class Engine:
         except _engine.SimulationFault as err:
             raise EngineFault(str(err)) from None
         rec = StepRecord(step=self.raw.steps_done, wall_seconds=_time.perf_counter() - start, **st)
-        rec.kinetic, rec.thermal = self.kinetic_energy(), self.thermal_energy()
         rec.total = rec.kinetic + rec.thermal
-        rec.momentum = self.momentum().tolist()
         return rec
 
     # -- input-order access ---------------------------------------------------
@@ -210,12 +211,12 @@ class Engine:
     def n(self) -> int:
         return self.raw.n
 
+    # Totals are summed by the engine in fixed chunks: the same bits on any thread count.
     def kinetic_energy(self) -> float:
-        v = self.raw.vel
-        return float(0.5 * np.sum(self.raw.mass * np.einsum("ij,ij->i", v, v)))
+        return self.raw.totals()["kinetic"]
 
     def thermal_energy(self) -> float:
-        return float(np.sum(self.raw.mass * self.raw.u))
+        return self.raw.totals()["thermal"]
 
     def momentum(self) -> np.ndarray:
-        return (self.raw.mass[:, None] * self.raw.vel).sum(axis=0)
+        return np.array(self.raw.totals()["momentum"])
