@@ -282,7 +282,12 @@ struct Solver {
 
 void mark_density_needs(Particles& p, CellList& cells) {
   const int64_t n = p.size(), ncells = cells.ncells();
-  std::fill(p.needs_density.begin(), p.needs_density.end(), 0);
+  int64_t nactive = 0;
+  for (int64_t i = 0; i < n; ++i) nactive += p.active[i];
+  // From whichever side is smaller: the active particles mark their neighbours,
+  // or each inactive particle looks for an active one. The same set either way.
+  const bool from_active = 2 * nactive <= n;
+  for (int64_t i = 0; i < n; ++i) p.needs_density[i] = from_active ? 0 : p.active[i];
   cells.set_hmax(p.fball);  // reach: how far supports around each cell extend
   const double* fball = p.fball.data();
 #pragma omp parallel if (n > PARALLEL_MIN)
@@ -292,28 +297,34 @@ void mark_density_needs(Particles& p, CellList& cells) {
     std::vector<double> dx, dy, dz, r2;
 #pragma omp for schedule(dynamic, 4)
     for (int64_t c = 0; c < ncells; ++c) {
+      // The particles of this cell that search: active ones (from_active) or inactive ones.
       double Hmax = 0.0;
       for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
         const int64_t i = cells.index[q];
-        if (p.active[i]) Hmax = std::max(Hmax, fball[i]);
+        if ((bool)p.active[i] == from_active) Hmax = std::max(Hmax, fball[i]);
       }
       if (Hmax == 0.0) continue;
-      // Within H_i of an active i, or within H_j of j: no H_j here exceeds the cell's reach.
+      // Pairs with r < H_i or r < H_j: no H_j around this cell exceeds its reach.
       const double reach = cells.reach[c];
       batch.build(cells, p.pos, c, std::max(Hmax, reach), fball);
       const size_t room = batch.size() + 8;
       if (k.size() < room) { k.resize(room); dx.resize(room); dy.resize(room); dz.resize(room); r2.resize(room); }
       for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
         const int64_t i = cells.index[q];
-        if (!p.active[i]) continue;
+        if ((bool)p.active[i] != from_active) continue;
         const double Hi = fball[i], Hi2 = Hi * Hi;
         const int64_t hits = batch.select(&p.pos(i, 0), std::max(Hi, reach), cells.box, cells.dim, k.data(),
                                           dx.data(), dy.data(), dz.data(), r2.data());
         for (int64_t h = 0; h < hits; ++h) {
           const double Hj = batch.h[k[h]];
-          if (r2[h] < Hi2 || r2[h] < Hj * Hj) {
+          if (!(r2[h] < Hi2 || r2[h] < Hj * Hj)) continue;
+          const uint32_t j = batch.j[k[h]];
+          if (from_active) {
 #pragma omp atomic write
-            p.needs_density[batch.j[k[h]]] = 1;
+            p.needs_density[j] = 1;
+          } else if (p.active[j]) {
+            p.needs_density[i] = 1;  // only this thread writes i's flag
+            break;
           }
         }
       }
