@@ -1,5 +1,7 @@
 #include "particles.hpp"
 
+#include "config.hpp"
+
 #include <utility>
 
 namespace sph {
@@ -20,7 +22,9 @@ template <typename A>
 static void permute_rows(A& a, const std::vector<int64_t>& perm) {
   // Copy back into the same buffer: numpy views of these arrays stay valid.
   A b(a.rows(), a.cols());
-  for (size_t i = 0; i < perm.size(); ++i) b.row(i) = a.row(perm[i]);
+  const int64_t n = (int64_t)perm.size();
+#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
+  for (int64_t i = 0; i < n; ++i) b.row(i) = a.row(perm[i]);
   a = b;
 }
 

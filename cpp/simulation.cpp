@@ -31,6 +31,17 @@ std::string fmt(double x) {
 
 const char* AXIS[3] = {"x", "y", "z"};
 
+// The smallest i < n with bad(i), or -1: guards scan in parallel and still
+// report the same particle on any number of threads.
+template <typename Pred>
+int64_t first_where(int64_t n, Pred bad) {
+  int64_t first = n;
+#pragma omp parallel for schedule(static) reduction(min : first) if (n > PARALLEL_MIN)
+  for (int64_t i = 0; i < n; ++i)
+    if (i < first && bad(i)) first = i;
+  return first < n ? first : -1;
+}
+
 // Adds the seconds of its scope to a phase counter.
 struct PhaseTimer {
   double& total;
@@ -158,11 +169,11 @@ void Simulation::density_pass(const char* when, bool cells_current) {
   nb_.gather_valid = std::all_of(p_.needs_density.begin(), p_.needs_density.end(), [](uint8_t x) { return x != 0; });
   density_interactions += res.interactions;
   if (res.failed >= 0) fault(res.failed, res.failure);
-  for (int64_t i = 0; i < p_.size(); ++i) {
-    if (!p_.needs_density[i]) continue;
-    if (!(p_.rho[i] > 0) || !std::isfinite(p_.rho[i])) fault(i, "density " + fmt(p_.rho[i]) + " is not positive and finite");
-    if (!std::isfinite(p_.omega[i]) || !(p_.omega[i] > 0)) fault(i, "grad-h factor Omega " + fmt(p_.omega[i]) + " is not positive and finite");
-  }
+  auto bad_rho = [&](int64_t i) { return !(p_.rho[i] > 0) || !std::isfinite(p_.rho[i]); };
+  auto bad_omega = [&](int64_t i) { return !std::isfinite(p_.omega[i]) || !(p_.omega[i] > 0); };
+  const int64_t i = first_where(p_.size(), [&](int64_t i) { return p_.needs_density[i] && (bad_rho(i) || bad_omega(i)); });
+  if (i >= 0 && bad_rho(i)) fault(i, "density " + fmt(p_.rho[i]) + " is not positive and finite");
+  if (i >= 0) fault(i, "grad-h factor Omega " + fmt(p_.omega[i]) + " is not positive and finite");
 }
 
 void Simulation::compute_density() {
@@ -229,11 +240,11 @@ void Simulation::force_pass(const char* when) {
   }
   force_interactions += res.interactions;
   particle_updates += res.updates;
-  for (int64_t i = 0; i < p_.size(); ++i) {
-    if (!p_.active[i]) continue;
-    if (!finite3(p_.acc, i)) fault(i, "acceleration is not finite");
-    if (!std::isfinite(p_.dent[i])) fault(i, "energy derivative is not finite");
-  }
+  const int64_t i = first_where(p_.size(), [&](int64_t i) {
+    return p_.active[i] && (!finite3(p_.acc, i) || !std::isfinite(p_.dent[i]));
+  });
+  if (i >= 0 && !finite3(p_.acc, i)) fault(i, "acceleration is not finite");
+  if (i >= 0) fault(i, "energy derivative is not finite");
 }
 
 void Simulation::wrap_and_check_drift(double dt) {
@@ -281,6 +292,7 @@ StepStats Simulation::step(double dDelta) {
     forces_ready_ = true;
   }
   // Rungs from the criteria at the synchronised start, then the neighbour limiter.
+#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
   for (int64_t i = 0; i < n; ++i) p_.rung[i] = rung_from_dt(criterion_dt(p_, i, cfg_), dDelta, cfg_);
   if (cfg_.rung_limiter) limit_rungs(p_, nb_, cells_, cfg_);
   saved_.rung = p_.rung;
@@ -326,6 +338,7 @@ StepStats Simulation::step(double dDelta) {
     time_ = saved_time_ + ticks_to_time(Tn);
     // Who ends a step now, and whose density they need.
     int64_t nactive = 0;
+#pragma omp parallel for schedule(static) reduction(+ : nactive) if (n > PARALLEL_MIN)
     for (int64_t i = 0; i < n; ++i) {
       p_.active[i] = (t_end[i] == Tn);
       nactive += p_.active[i];
@@ -341,6 +354,8 @@ StepStats Simulation::step(double dDelta) {
     force_pass("forces");
     // Closing kicks and new rungs of the active particles.
     const bool base_end = (Tn == Tend);
+    int64_t bad_ent = n;  // the first particle whose thermal variable went non-positive
+#pragma omp parallel for schedule(static) reduction(min : bad_ent) if (n > PARALLEL_MIN)
     for (int64_t i = 0; i < n; ++i) {
       if (!p_.active[i]) continue;
       const double half = 0.5 * ticks_to_time(t_end[i] - t_start[i]);
@@ -348,9 +363,7 @@ StepStats Simulation::step(double dDelta) {
       p_.ent[i] += p_.dent[i] * half;
       p_.vpred.row(i) = p_.vel.row(i);
       p_.entpred[i] = p_.ent[i];
-      if (!(p_.ent[i] > 0) || !std::isfinite(p_.ent[i]))
-        fault(i, std::string(cfg_.isentropic ? "entropy function A" : "internal energy u") + " = " +
-                     fmt(p_.ent[i]) + " is not positive");
+      if (!(p_.ent[i] > 0) || !std::isfinite(p_.ent[i])) bad_ent = std::min(bad_ent, i);
       update_thermo(p_, eos_, i);
       if (base_end) continue;
       const int r = p_.rung[i];
@@ -363,6 +376,9 @@ StepStats Simulation::step(double dDelta) {
       t_end[i] = Tn + len(rn);
       opening[i] = 1;
     }
+    if (bad_ent < n)
+      fault(bad_ent, std::string(cfg_.isentropic ? "entropy function A" : "internal energy u") + " = " +
+                         fmt(p_.ent[bad_ent]) + " is not positive");
     // Wake-up (Saitoh & Makino 2009): an inactive neighbour more than two rungs
     // above an active particle has its step cut short to end on the limiter's
     // grid, its opening kick corrected to the shorter step.
