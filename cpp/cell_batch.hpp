@@ -107,8 +107,9 @@ struct CellBatch {
   // The batch entries k closer than R to point xi (R <= radius), in batch order,
   // with d = x_i - x_j (minimum image, computed as (x_i - x_j) - shift so that it
   // is bit for bit what separation() gives) and r2 = norm2(d). Returns their number.
+  // simd = false takes the scalar loop where the vector one exists (tests compare them).
   int64_t select(const double* xi, double R, const double* box, int dim, uint32_t* out_k, double* out_dx,
-                 double* out_dy, double* out_dz, double* out_r2) const {
+                 double* out_dy, double* out_dz, double* out_r2, bool simd = true) const {
     const double R2 = R * R;
     int64_t n = 0;
     for (const Segment& s : segments) {
@@ -120,7 +121,7 @@ struct CellBatch {
       }
       if (gap2 >= R2) continue;
       if (!any_per_pair) {
-        n = select_shifted(xi, R2, s, n, out_k, out_dx, out_dy, out_dz, out_r2);
+        n = select_shifted(xi, R2, s, n, out_k, out_dx, out_dy, out_dz, out_r2, simd);
         continue;
       }
       for (int64_t k = s.begin; k < s.end; ++k) {
@@ -140,13 +141,14 @@ struct CellBatch {
   // The hits of one segment whose image is its fixed shift (no axis walked in
   // full), appended at n; the output arrays have room for 8 more than the batch.
   int64_t select_shifted(const double* xi, double R2, const Segment& s, int64_t n, uint32_t* out_k, double* out_dx,
-                         double* out_dy, double* out_dz, double* out_r2) const {
+                         double* out_dy, double* out_dz, double* out_r2, bool simd) const {
+#ifdef SPH_SELECT_AVX512
+    if (!simd) return select_shifted_scalar(xi, R2, s, n, out_k, out_dx, out_dy, out_dz, out_r2);
     const double x0 = xi[0], y0 = xi[1], z0 = xi[2];
     const double sx = s.shift[0], sy = s.shift[1], sz = s.shift[2];
     const double* xs = x.data();
     const double* ys = y.data();
     const double* zs = z.data();
-#ifdef SPH_SELECT_AVX512
     // Eight at a time, the hits compressed into place: the same operations in the
     // same order as the scalar loop, so the same bits.
     const __m512d X0 = _mm512_set1_pd(x0), Y0 = _mm512_set1_pd(y0), Z0 = _mm512_set1_pd(z0);
@@ -172,6 +174,18 @@ struct CellBatch {
       idx = _mm256_add_epi32(idx, eight);
     }
 #else
+    n = select_shifted_scalar(xi, R2, s, n, out_k, out_dx, out_dy, out_dz, out_r2);
+#endif
+    return n;
+  }
+
+  int64_t select_shifted_scalar(const double* xi, double R2, const Segment& s, int64_t n, uint32_t* out_k,
+                                double* out_dx, double* out_dy, double* out_dz, double* out_r2) const {
+    const double x0 = xi[0], y0 = xi[1], z0 = xi[2];
+    const double sx = s.shift[0], sy = s.shift[1], sz = s.shift[2];
+    const double* xs = x.data();
+    const double* ys = y.data();
+    const double* zs = z.data();
     if (r2_all.size() < j.size()) r2_all.resize(j.size());
     double* r2s = r2_all.data();
     const int64_t first = n;
@@ -189,7 +203,6 @@ struct CellBatch {
       const int64_t k = out_k[c];
       out_dx[c] = (x0 - xs[k]) - sx; out_dy[c] = (y0 - ys[k]) - sy; out_dz[c] = (z0 - zs[k]) - sz;
     }
-#endif
     return n;
   }
 

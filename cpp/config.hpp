@@ -29,6 +29,7 @@ struct Config {
   double ball_size_limit = std::numeric_limits<double>::infinity();  // dBallSizeLimit
   double density_tol = 1e-4;   // dSphDensityTol: |f| / nSmooth of the kernel-number condition
   int threads = 0;             // 0: OpenMP default
+  bool simd = true;            // vector kernels where the CPU has them (false: the scalar loops, for tests)
 };
 
 }  // namespace sph

@@ -76,7 +76,7 @@ struct Solver {
     if (R <= s.batch.radius) {
       s.reserve(s.batch.size() + LANES);  // select writes up to 8 past its last hit; padding
       s.n = s.batch.select(xi, R, cells.box, cfg.dim, s.k.data(), s.dx.data(), s.dy.data(), s.dz.data(),
-                           s.r2.data());
+                           s.r2.data(), cfg.simd);
       for (int64_t c = 0; c < s.n; ++c) s.j[c] = s.batch.j[s.k[c]];
     } else {
       s.n = 0;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "neighbours.hpp"
+#include "pairs_avx512.hpp"
 
 namespace sph {
 
@@ -39,7 +40,13 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
   const ForceRecord* rec = scratch.records.data();
   int* max_nb_rung = scratch.max_nb_rung.data();
   int64_t interactions = 0, updates = 0;
-#pragma omp parallel for schedule(dynamic, 64) reduction(+ : interactions, updates) if (n > PARALLEL_MIN)
+#ifdef SPH_PAIRS_AVX512
+  const bool simd = cfg.simd;
+#endif
+#pragma omp parallel reduction(+ : interactions, updates) if (n > PARALLEL_MIN)
+  {
+  std::vector<uint32_t> nbrs;
+#pragma omp for schedule(dynamic, 64)
   for (int64_t i = 0; i < n; ++i) {
     if (!p.active[i]) continue;
     const ForceRecord& a = rec[i];
@@ -47,6 +54,25 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
     double max_signal = (1.0 + 0.6 * cfg.alpha) * a.c;
     int nb_rung = 0;
     int64_t count = 0;
+#ifdef SPH_PAIRS_AVX512
+    if (simd) {
+      // Every j with r < max(H_i, H_j): i's gather list (itself included: r = 0
+      // adds nothing) and the j that see i, padded with i to whole lanes.
+      nbrs.assign(nb.gather[i].begin(), nb.gather[i].end());
+      nbrs.insert(nbrs.end(), nb.scatter.begin() + nb.scatter_start[i], nb.scatter.begin() + nb.scatter_start[i + 1]);
+      while (nbrs.size() % 8) nbrs.push_back((uint32_t)i);
+      PairLanes lanes(max_signal);
+      for (size_t c = 0; c < nbrs.size(); c += 8)
+        interact8<KT>(a, &rec[0].x[0], nbrs.data() + c, p.rung.data(), cfg.box, s, lanes);
+      ax = sum8(lanes.ax);
+      ay = sum8(lanes.ay);
+      az = sum8(lanes.az);
+      du = sum8(lanes.du);
+      max_signal = max8(lanes.signal);
+      nb_rung = max8(lanes.rung);
+      count = lanes.count;
+    }
+#endif
     auto pair = [&](uint32_t j) {
       const ForceRecord& b = rec[j];
       double d[3];
@@ -62,9 +88,14 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
       nb_rung = std::max(nb_rung, (int)p.rung[j]);
       ++count;
     };
-    for (uint32_t j : nb.gather[i])
-      if (j != i) pair(j);
-    for (int64_t k = nb.scatter_start[i]; k < nb.scatter_start[i + 1]; ++k) pair(nb.scatter[k]);
+#ifdef SPH_PAIRS_AVX512
+    if (!simd)
+#endif
+    {
+      for (uint32_t j : nb.gather[i])
+        if (j != i) pair(j);
+      for (int64_t k = nb.scatter_start[i]; k < nb.scatter_start[i + 1]; ++k) pair(nb.scatter[k]);
+    }
     p.acc(i, 0) = ax; p.acc(i, 1) = ay; p.acc(i, 2) = az;
     p.dent[i] = eos.dent_from_du(du, a.rho);
     const double half = 0.5 * a.H;  // pkdgrav3 uses fBall/2 in both criteria
@@ -75,6 +106,7 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
     max_nb_rung[i] = nb_rung;
     interactions += count;
     ++updates;
+  }
   }
   return {interactions, updates};
 }

@@ -100,13 +100,16 @@ def assert_matches(eng, cfg):
     isentropic=st.booleans(),
     balsara=st.booleans(),
     conductivity=st.sampled_from([0.0, 0.5]),
+    simd=st.booleans(),
 )
-def test_forces_equal_all_pairs_reference(seed, dim, thin, kernel, isentropic, balsara, conductivity):
-    """Random positions, velocities, masses and energies; thin boxes walk whole axes per pair."""
+def test_forces_equal_all_pairs_reference(seed, dim, thin, kernel, isentropic, balsara, conductivity, simd):
+    """Random positions, velocities, masses and energies; thin boxes walk whole axes per pair;
+    the vector kernels (where the CPU has them) and the scalar loops alike."""
     box = (1.0, thin, thin)
     n = {1: 60, 2: 250, 3: 500}[dim]
     cfg = EngineConfig(dim=dim, box=box, kernel=kernel, n_smooth={1: 6.0, 2: 18.0, 3: 40.0}[dim],
-                       alpha=1.3, beta=2.6, isentropic=isentropic, balsara=balsara, conductivity=conductivity)
+                       alpha=1.3, beta=2.6, isentropic=isentropic, balsara=balsara, conductivity=conductivity,
+                       simd=simd)
     pos, vel, mass, u = random_gas(seed, dim, n, box)
     eng = Engine(pos, vel[:, :dim], mass, u, cfg)
     try:
@@ -134,3 +137,22 @@ def test_forces_after_steps_with_rungs_equal_reference(threads):
     eng.compute_forces()
     sub = EngineConfig(**{**cfg.__dict__})
     assert_matches(eng, sub)
+
+
+@pytest.mark.parametrize("kernel", [0, 3])
+def test_vector_and_scalar_kernels_agree_over_steps(kernel):
+    """Block-stepped runs with the vector kernels and with the scalar loops stay equal
+    to round-off: the two are the same equations, summed in another order."""
+    cfg = EngineConfig(dim=3, box=(1.0, 0.5, 0.5), kernel=kernel, n_smooth=32.0, alpha=1.0, beta=2.0)
+    pos, vel, mass, u = random_gas(11, 3, 3000, cfg.box)
+    u[np.argsort((pos ** 2).sum(1))[:10]] *= 200.0
+    runs = []
+    for simd in (True, False):
+        eng = Engine(pos, vel, mass, u, EngineConfig(**{**cfg.__dict__, "simd": simd}))
+        recs = [eng.step(0.01) for _ in range(3)]
+        runs.append((eng, recs))
+    (a, ra), (b, rb) = runs
+    assert [r.rung_histogram for r in ra] == [r.rung_histogram for r in rb]
+    for name in ("pos", "vel", "rho", "fball", "u"):
+        x, y = a.get(name), b.get(name)
+        assert np.max(np.abs(x - y)) <= 1e-11 * np.max(np.abs(x)), name

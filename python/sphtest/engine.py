@@ -43,6 +43,7 @@ class EngineConfig:
     ball_size_limit: float = math.inf  # dBallSizeLimit
     density_tol: float = 1e-4          # dSphDensityTol
     threads: int = 0                   # --threads (0: OMP_NUM_THREADS or all cores)
+    simd: bool = True                  # vector kernels where the CPU has them (False: the scalar loops)
 
     @classmethod
     def from_params(cls, values: dict, threads: int = 0) -> "EngineConfig":

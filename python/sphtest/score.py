@@ -154,10 +154,15 @@ _SEDOV_PROFILE_EXTENT = 1.6
 # detector needs a post-shock plateau, so a wider star region and room ahead.
 _MIN_STAR_H = 1.0
 _SHOCK_EDGE_H = 1.0
+# The left star plateau (fan tail -> contact) in h_L for the tail position and the left
+# plateau (about 1 h_R in 2D/3D, where h_R ~ 2.5 h_L).
+_MIN_LEFT_H = 2.5
 _SHOCK_WIDTH_STAR_H = 5.0
 _SHOCK_WIDTH_EDGE_H = 3.0
-# Sedov: the blast radius in ambient smoothing lengths h0 (2 h0 = one kernel support).
-_MIN_BLAST_H = 2.0
+# Sedov: the blast radius in ambient smoothing lengths h0 (2 h0 is one kernel support;
+# the density peak, some 2 h wide, has to sit clear of the centre: below 2.5 h0 the
+# radius and peak estimators scatter by 10-25 % on healthy runs in 1D, 2D and 3D).
+_MIN_BLAST_H = 2.5
 
 
 class OutsideValidity(UserError):
@@ -284,6 +289,32 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
 
     # x relative to the tube, wrapped into [x0 - L/2, x0 + L/2).
     x = np.mod(p.pos[:, 0] - x0 + 0.5 * length, length) - 0.5 * length + x0
+    waves = sol.waves()
+    standard = sol.left_wave.kind == "rarefaction" and sol.right_wave.kind == "shock"
+    x_head = x0 + sol.left_wave.head * t
+    x_tail = x0 + sol.left_wave.tail * t
+    x_contact = x0 + sol.u_star * t
+    x_shock = x0 + sol.right_wave.head * t
+    sel = (x >= lo) & (x < hi)
+    undisturbed = sel & (x < x_head)
+    h_left, h_source = _smoothing_length(p, undisturbed if np.any(undisturbed) else sel, L.rho, dim)
+    # h_R, for the unshocked gas ahead of the shock, measured on that gas anywhere in the
+    # valid tube (late on the shock reaches the window's edge), a smoothing length clear
+    # of the shock and of the other interface's waves; when none is left, h_L scaled by
+    # (m/rho)^(1/dim) (equal neighbour numbers).
+    valid_lo, valid_hi = tube.valid_window(t)
+    valid = (x >= valid_lo) & (x < valid_hi)
+    m_left = np.median(p.mass[valid & (x < x_head)]) if np.any(valid & (x < x_head)) else np.median(p.mass)
+    m_right = np.median(p.mass[valid & (x > x_contact)]) if np.any(valid & (x > x_contact)) else m_left
+    h_scaled = float(h_left * (m_right / R.rho / (m_left / L.rho)) ** (1.0 / dim))
+    ahead = (x > x_shock + h_scaled) & (x < valid_hi - h_scaled) & (p.h > 0)
+    if standard and np.count_nonzero(ahead) >= 4:
+        h_right, h_right_source = float(np.median(p.h[ahead])), "hsmooth"
+    else:
+        h_right, h_right_source = h_scaled, "h_left scaled by (m/rho)^(1/dim)"
+    # The run feels the other interface's waves a kernel support (2h) before the exact
+    # solution's valid region ends: keep the compared window that far inside it.
+    lo, hi = max(lo, valid_lo + 2.0 * h_left), min(hi, valid_hi - 2.0 * h_right)
     sel = (x >= lo) & (x < hi)
     if np.count_nonzero(sel) < 4:
         raise UserError(f"{scene.get('snapshot', 'snapshot')}: only {np.count_nonzero(sel)} particles in the "
@@ -293,15 +324,6 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
     ex = tube.profile(xw, t)
     exact = {"rho": ex["rho"], "P": ex["p"], "v": ex["u"], "u": ex["e"]}
     norms = {"rho": L.rho, "P": L.p, "v": c_left, "u": L.p / L.rho}
-
-    waves = sol.waves()
-    standard = sol.left_wave.kind == "rarefaction" and sol.right_wave.kind == "shock"
-    x_head = x0 + sol.left_wave.head * t
-    x_tail = x0 + sol.left_wave.tail * t
-    x_contact = x0 + sol.u_star * t
-    x_shock = x0 + sol.right_wave.head * t
-    undisturbed = sel & (x < x_head)
-    h_left, h_source = _smoothing_length(p, undisturbed if np.any(undisturbed) else sel, L.rho, dim)
 
     metrics: dict = {}
     # Resolution of this snapshot (the variables the preset bounds scale with) and the
@@ -337,14 +359,9 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
         jump = L.rho - sol.rho_star_left
         mid_cs, mid_tc, mid_ht = 0.5 * (x_contact + x_shock), 0.5 * (x_tail + x_contact), 0.5 * (x_head + x_tail)
         # Search 10 smoothing lengths around a feature; ahead of the shock h can be far
-        # larger than h_L (in 1D, 8 times at equal masses). h_R is measured on all the
-        # unshocked gas of the valid tube, not only the window's: late on the shock
-        # reaches the window's edge and the window holds none.
-        valid_hi = tube.valid_window(t)[1]
-        ahead = (x > x_shock) & (x < valid_hi)
-        h_right, _ = _smoothing_length(p, ahead if np.any(ahead) else sel, R.rho, dim)
+        # larger than h_L (in 1D, 8 times at equal masses).
         reach = 10.0 * max(h_left, h_right)
-        details["h_right"] = h_right
+        details["h_right"], details["h_right_from"] = h_right, h_right_source
         # How far the waves have separated, in the smoothing lengths that resolve them:
         # the estimators below need the features apart (see _MIN_STAR_H and friends).
         star_h = (x_shock - x_contact) / h_right
@@ -357,6 +374,10 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
         separated = star_h >= _MIN_STAR_H
         star_reason = (f"the star region (contact to shock) is {star_h:.3g} h_R wide at t = {t:.4g}: contact "
                        f"and shock are not apart yet (needs {_MIN_STAR_H:g} h_R, from t = {when:.3g})")
+        left_formed = left_h >= _MIN_LEFT_H
+        left_reason = (f"the left star plateau (fan tail to contact) is {left_h:.3g} h_L wide at t = {t:.4g} "
+                       f"(needs {_MIN_LEFT_H:g} h_L, from t = "
+                       f"{t * _MIN_LEFT_H / left_h if left_h > 0 else math.inf:.3g})")
         features = {
             "shock": (0.5 * (sol.rho_star_right + R.rho), mid_cs, min(hi, x_shock + reach), x_shock),
             "contact": (0.5 * (sol.rho_star_left + sol.rho_star_right), mid_tc, mid_cs, x_contact),
@@ -384,6 +405,8 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
             if ref is None:
                 unmeasurable[key] = (f"the exact profile, sampled and averaged as the run's, has no {name} "
                                      f"crossing at t = {t:.4g}: the feature is not resolved yet")
+        if not left_formed:
+            unmeasurable["rarefaction_tail_err"] = left_reason
         if not separated:
             unmeasurable["shock_pos_err"] = unmeasurable["contact_pos_err"] = star_reason
         elif edge_h < _SHOCK_EDGE_H:
@@ -395,8 +418,8 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
         plateaus = {"left": (x_tail, x_contact, sol.rho_star_left), "right": (x_contact, x_shock, sol.rho_star_right)}
         worst = {"rho": None, "P": None, "v": None}
         signed = {}
-        # A side counts once it is a smoothing length wide (h_L left, h_R right).
-        wide = {"left": left_h >= _MIN_STAR_H, "right": separated}
+        # A side counts once it is formed (_MIN_LEFT_H h_L left, _MIN_STAR_H h_R right).
+        wide = {"left": left_formed, "right": separated}
         for side, (a, b, rho_star) in plateaus.items():
             if not wide[side]:
                 continue
@@ -412,9 +435,11 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
         metrics["plateau_rho_err"], metrics["plateau_P_err"], metrics["plateau_v_err"] = \
             worst["rho"], worst["P"], worst["v"]
         details["plateau_errors"] = signed
-        if not any(wide.values()):
+        if worst["rho"] is None:
+            why = (f"{star_reason}; {left_reason}" if not any(wide.values()) else
+                   f"no particle in the middle half of a formed star plateau at t = {t:.4g}")
             for q in ("rho", "P", "v"):
-                unmeasurable[f"plateau_{q}_err"] = star_reason
+                unmeasurable[f"plateau_{q}_err"] = why
 
         near = np.abs(centres - x_contact) <= _BLIP_HALF_WIDTH * h_left
         p_bins = bins["P"][0][near]
@@ -425,6 +450,9 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
         noise = detectors.velocity_noise(xw, p.vel[sel, :dim], (x_contact + 0.25 * w4, x_shock - 0.25 * w4),
                                          sol.u_star, c=c_left)
         metrics["v_noise"] = _finite_or_none(noise.value)
+        if separated and not noise.details.get("n"):
+            unmeasurable["v_noise"] = (f"no particle of the compared window in the middle half of the star region "
+                                       f"at t = {t:.4g}")
         if not separated:
             unmeasurable["P_blip"] = unmeasurable["v_noise"] = star_reason
         if star_h < _SHOCK_WIDTH_STAR_H:
