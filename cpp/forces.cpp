@@ -116,6 +116,9 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
 void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, ForceScratch& scratch) {
   const int64_t n = p.size();
   auto& found = scratch.found;
+  // Each thread scans a fixed, increasing range of j, so the pairs joined in
+  // thread order are sorted by j; a stable counting sort by i then gives lists
+  // sorted by (i, j) whatever the number of threads.
 #pragma omp parallel if (n > PARALLEL_MIN)
   {
 #ifdef _OPENMP
@@ -129,28 +132,32 @@ void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, Fo
       for (auto& f : found) f.clear();
     }
     std::vector<std::pair<uint32_t, uint32_t>>& mine = found[t];
-#pragma omp for schedule(dynamic, 256)
-    for (int64_t j = 0; j < n; ++j) {
+    const int64_t lo = n * t / nt, hi = n * (t + 1) / nt;
+    for (int64_t j = lo; j < hi; ++j) {
       if (!p.needs_density[j]) continue;
       const double Hj = p.fball[j];
       for (uint32_t i : nb.gather[j]) {
         // r < H_j <= H_i: i sees j too (gather lists hold r^2 < H^2, the test below).
-        if (i == j || !p.active[i] || Hj <= p.fball[i]) continue;
+        const double Hi = p.fball[i];
+        if (Hj <= Hi || !p.active[i]) continue;
         double d[3];
         separation(&p.pos(i, 0), &p.pos(j, 0), cfg.box, cfg.dim, d);
-        const double Hi = p.fball[i];
         if (norm2(d) >= Hi * Hi) mine.push_back({i, (uint32_t)j});  // j sees i, i does not see j
       }
     }
   }
-  std::vector<std::pair<uint32_t, uint32_t>> all;
-  for (auto& f : found) all.insert(all.end(), f.begin(), f.end());
-  std::sort(all.begin(), all.end());  // deterministic whatever the thread count
   nb.scatter_start.assign(n + 1, 0);
-  for (const auto& e : all) nb.scatter_start[e.first + 1]++;
+  int64_t total = 0;
+  for (const auto& f : found) {
+    total += (int64_t)f.size();
+    for (const auto& e : f) nb.scatter_start[e.first + 1]++;
+  }
   for (int64_t i = 0; i < n; ++i) nb.scatter_start[i + 1] += nb.scatter_start[i];
-  nb.scatter.resize(all.size());
-  for (size_t k = 0; k < all.size(); ++k) nb.scatter[k] = all[k].second;
+  nb.scatter.resize(total);
+  std::vector<int64_t>& fill = scratch.fill;
+  fill.assign(nb.scatter_start.begin(), nb.scatter_start.end() - 1);
+  for (const auto& f : found)
+    for (const auto& e : f) nb.scatter[fill[e.first]++] = e.second;
 }
 
 ForceResult compute_forces(Particles& p, NeighbourLists& nb, const Kernel& K, const Config& cfg,

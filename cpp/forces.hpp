@@ -25,6 +25,7 @@ struct ForceScratch {
   std::vector<ForceRecord> records;
   std::vector<int> max_nb_rung;
   std::vector<std::vector<std::pair<uint32_t, uint32_t>>> found;  // per-thread scatter pairs
+  std::vector<int64_t> fill;  // counting-sort cursor
 };
 
 // Builds nb.scatter for the active particles from the gather lists.

@@ -85,41 +85,114 @@ class Scaled:
         return max(self.floor, self.value * (x / lo) ** -self.order)
 
 
+# Bounds per scene preset: max |metric|, calibrated on sphtest's own healthy runs.
+#
+# Measured 2026-12-14 on commits 2364d20 (engine) / a38922c (engine rebuilt mid-way;
+# the smoke suite gives the same values on both to 3 digits), one engine thread, every
+# snapshot of the default runs (Sod t = 0.1 ... 1.0, Sedov t = 0.025 ... 0.15) of:
+#   sod-1d: ci and ladder-1d 80, 160, 320, 640, 1280 (window 65-1280 h_L, star 0.2-37 h_R)
+#   sod-2d: ci-2d 64, 256, 512 and ladder-2d 64, 128, 256 (window 46-406 h_L)
+#   sod-3d: ci-3d 32, 64, 128, 256 (256: the thesis's 294912-particle tube; window 29-260 h_L)
+#   sedov-1d: ladder-1d 100 ... 1600 (r_s 1.5-81 h0); sedov-2d: ci 64, 128, 256 and
+#   ladder-2d 32, 64, 128 (r_s 1.3-26 h0); sedov-3d: ci-3d 16, 32, 48, ladder-3d 24 (r_s 1.6-9.7 h0)
+# and the smoke suite's cases. Rule: for each preset and metric, the tightest power law
+# in the metric's resolution variable (Scaled.per) that lies above |value| at every
+# measurable snapshot, times a margin of 1.5 (as smoke.toml), rounded up; an order is
+# allowed to be negative (the bound growing with resolution) only where the data say so
+# (the rarefaction head and tail, in h_L, drift apart slowly as the runs get finer). The
+# comments give the largest |value| measured. Floors where the measured value is close
+# to zero by luck or the metric is not one of resolution: 0.5 h for wave positions,
+# 0.005 for plateau errors, 0.01 for v_noise ("a clean post-shock plateau has a scatter
+# of about 1 % of c") and pairing, 0.01 for Sedov's energy error (conservation, not
+# resolution: 0.31 % at most here, 0.13 % in a point blast; pkdgrav3's own steps gain 7.7 %). Metrics the snapshot cannot resolve (see the _MIN_* below)
+# are not judged at all. What these bounds catch (same runs, broken on purpose): no
+# viscosity (v_noise 0.25-0.43 against bounds of 0.05-0.13 at the smoke size; Sedov radius,
+# peak and energy in 1D/2D), a wrong gamma in the run (plateau_rho_err 0.15-0.17, L1; Sedov
+# energy_err 0.10-0.14) and a snapshot time off by 20 % (L1, plateaus, shock position; Sedov
+# radius). Recalibrate after a physics change: run the ladders, re-fit, keep the rule.
 PRESET_BOUNDS: dict[str, dict] = {
     "sod-1d": {
-        "L1_rho": 0.03, "L1_P": 0.03, "L1_v": 0.05, "L1_u": 0.15,   # normalised (see module doc)
-        "L1_rho_binned": 0.04, "L1_P_binned": 0.04, "L1_v_binned": 0.06, "L1_u_binned": 0.2,
-        "shock_pos_err": 3.0, "contact_pos_err": 4.0,               # in h_L
-        "rarefaction_head_err": 4.0, "rarefaction_tail_err": 4.0,
-        "plateau_rho_err": 0.03, "plateau_P_err": 0.03, "plateau_v_err": 0.05,
-        "P_blip": 0.5, "v_noise": 0.03, "shock_width": 8.0,
-        "pairing_fraction": 0.02, "bad_particles": 0,
+        "L1_rho": Scaled(0.038, "window", 0.95, (65, 1200)),           # max 0.019
+        "L1_P": Scaled(0.046, "window", 0.95, (65, 1200)),             # max 0.022
+        "L1_v": Scaled(0.072, "window", 0.95, (65, 1200)),             # max 0.032
+        "L1_u": Scaled(0.11, "window", 0.95, (65, 1200)),              # max 0.044
+        "L1_rho_binned": Scaled(0.037, "window", 0.95, (65, 1200)),    # max 0.019
+        "L1_P_binned": Scaled(0.044, "window", 0.95, (65, 1200)),      # max 0.022
+        "L1_v_binned": Scaled(0.072, "window", 0.95, (65, 1200)),      # max 0.032
+        "L1_u_binned": Scaled(0.11, "window", 0.95, (65, 1200)),       # max 0.043
+        "shock_pos_err": 0.58,                                          # max 0.38 (in h_R)
+        "contact_pos_err": Scaled(3.2, "star", 0.2, (1.1, 36), floor=0.5),        # max 2.1 (in h_L)
+        "rarefaction_head_err": Scaled(0.69, "star", -0.4, (0.24, 36), floor=0.5),  # max 1.5
+        "rarefaction_tail_err": Scaled(1.6, "star", -0.45, (1.4, 36), floor=0.5),   # max 3.7
+        "plateau_rho_err": Scaled(0.43, "star", 1.05, (0.57, 36), floor=0.005),   # max 0.12
+        "plateau_P_err": Scaled(0.34, "star", 1.0, (0.57, 36), floor=0.005),      # max 0.10
+        "plateau_v_err": Scaled(0.23, "star", 0.9, (0.57, 36), floor=0.005),      # max 0.066
+        "P_blip": Scaled(0.21, "star", 0.15, (1.1, 36)),                # max 0.12
+        "v_noise": Scaled(0.094, "star", 0.65, (1.1, 36), floor=0.01),  # max 0.048
+        "shock_width": 4.5,                                             # max 3.0 (in h_R)
+        "pairing_fraction": 0.01, "bad_particles": 0,                   # max 0, 0
     },
     "sod-2d": {
-        "L1_rho": 0.04, "L1_P": 0.04, "L1_v": 0.06, "L1_u": 0.2,
-        "L1_rho_binned": 0.05, "L1_P_binned": 0.05, "L1_v_binned": 0.07, "L1_u_binned": 0.25,
-        "shock_pos_err": 3.0, "contact_pos_err": 4.0,
-        "rarefaction_head_err": 4.0, "rarefaction_tail_err": 4.0,
-        "plateau_rho_err": 0.04, "plateau_P_err": 0.04, "plateau_v_err": 0.06,
-        "P_blip": 0.5, "v_noise": 0.06, "shock_width": 8.0,
-        "pairing_fraction": 0.02, "bad_particles": 0,
+        "L1_rho": Scaled(0.022, "window", 0.5, (45, 400)),             # max 0.013
+        "L1_P": Scaled(0.026, "window", 0.5, (45, 400)),               # max 0.015
+        "L1_v": Scaled(0.042, "window", 0.55, (45, 400)),              # max 0.026
+        "L1_u": Scaled(0.062, "window", 0.65, (45, 400)),              # max 0.037
+        "L1_rho_binned": Scaled(0.032, "window", 0.7, (45, 400)),      # max 0.018
+        "L1_P_binned": Scaled(0.037, "window", 0.7, (45, 400)),        # max 0.021
+        "L1_v_binned": Scaled(0.082, "window", 0.75, (45, 400)),       # max 0.048
+        "L1_u_binned": Scaled(0.14, "window", 0.8, (45, 400)),         # max 0.077
+        "shock_pos_err": 0.67,                                          # max 0.44
+        "contact_pos_err": Scaled(1.3, "star", 0.25, (1.2, 39), floor=0.5),       # max 0.78
+        "rarefaction_head_err": Scaled(1.3, "star", -0.3, (0.42, 39), floor=0.5),  # max 3.1
+        "rarefaction_tail_err": Scaled(3.5, "star", -0.4, (0.83, 39), floor=0.5),  # max 6.5
+        "plateau_rho_err": Scaled(0.38, "star", 1.1, (0.82, 39), floor=0.005),    # max 0.059
+        "plateau_P_err": Scaled(0.17, "star", 0.9, (0.82, 39), floor=0.005),      # max 0.051
+        "plateau_v_err": Scaled(0.32, "star", 1.05, (0.82, 39), floor=0.005),     # max 0.21
+        "P_blip": Scaled(0.3, "star", 0.1, (1.2, 39)),                  # max 0.19
+        "v_noise": Scaled(0.095, "star", 0.5, (1.2, 39), floor=0.01),   # max 0.062
+        "shock_width": 4.7,                                             # max 3.1
+        "pairing_fraction": 0.01, "bad_particles": 0,                   # max 0.0056, 0
     },
     "sod-3d": {
-        "L1_rho": 0.05, "L1_P": 0.05, "L1_v": 0.08, "L1_u": 0.25,
-        "L1_rho_binned": 0.06, "L1_P_binned": 0.06, "L1_v_binned": 0.09, "L1_u_binned": 0.3,
-        "shock_pos_err": 3.0, "contact_pos_err": 5.0,
-        "rarefaction_head_err": 5.0, "rarefaction_tail_err": 5.0,
-        "plateau_rho_err": 0.05, "plateau_P_err": 0.05, "plateau_v_err": 0.08,
-        "P_blip": 0.6, "v_noise": 0.08, "shock_width": 8.0,
-        "pairing_fraction": 0.02, "bad_particles": 0,
+        "L1_rho": Scaled(0.033, "window", 0.6, (28, 250)),             # max 0.020
+        "L1_P": Scaled(0.037, "window", 0.55, (28, 250)),              # max 0.022
+        "L1_v": Scaled(0.059, "window", 0.6, (28, 250)),               # max 0.036
+        "L1_u": Scaled(0.082, "window", 0.7, (28, 250)),               # max 0.048
+        "L1_rho_binned": Scaled(0.042, "window", 0.75, (28, 250)),     # max 0.024
+        "L1_P_binned": Scaled(0.042, "window", 0.7, (28, 250)),        # max 0.025
+        "L1_v_binned": Scaled(0.094, "window", 0.75, (28, 250)),       # max 0.054
+        "L1_u_binned": Scaled(0.16, "window", 0.8, (28, 250)),         # max 0.082
+        "shock_pos_err": 0.57,                                          # max 0.38
+        "contact_pos_err": Scaled(0.95, "star", 0.2, (1.1, 34), floor=0.5),       # max 0.59
+        "rarefaction_head_err": Scaled(1.5, "star", -0.3, (0.38, 34), floor=0.5),  # max 3.7
+        "rarefaction_tail_err": Scaled(2.4, "star", -0.25, (1.2, 34), floor=0.5),  # max 3.1
+        "plateau_rho_err": Scaled(0.17, "star", 0.8, (1.1, 34), floor=0.005),     # max 0.048
+        "plateau_P_err": Scaled(0.065, "star", 0.4, (1.1, 34), floor=0.005),      # max 0.030
+        "plateau_v_err": Scaled(0.18, "star", 1.05, (1.1, 34), floor=0.005),      # max 0.12
+        "P_blip": Scaled(0.45, "star", 0.3, (1.1, 34)),                 # max 0.28
+        "v_noise": Scaled(0.22, "star", 0.65, (1.1, 34), floor=0.01),   # max 0.13
+        "shock_width": 4.5,                                             # max 3.0
+        "pairing_fraction": 0.01, "bad_particles": 0,                   # max 0, 0
+    },
+    "sedov-1d": {
+        "shock_radius_err": Scaled(0.87, "blast", 1.55, (3, 81)),      # max 0.26 (at 4.9 h0)
+        "L1_rho_radial": Scaled(1.4, "blast", 0.7, (3, 81)),           # max 0.64
+        "peak_compression_err": 0.25,                                   # max 0.17
+        "energy_err": 0.01, "pairing_fraction": 0.01, "bad_particles": 0,   # max 0.0031, 0, 0
     },
     "sedov-2d": {
-        "shock_radius_err": 0.05, "L1_rho_radial": 0.3, "peak_compression_err": 0.6,
-        "sphericity": 0.05, "energy_err": 0.05, "pairing_fraction": 0.05, "bad_particles": 0,
+        "shock_radius_err": Scaled(0.063, "blast", 0.25, (2.6, 26)),   # max 0.041
+        "L1_rho_radial": Scaled(1.4, "blast", 0.85, (2.6, 26)),        # max 0.69
+        "peak_compression_err": 0.16,                                   # max 0.10
+        "sphericity": Scaled(0.15, "blast", 0.85, (2.6, 26)),          # max 0.093
+        "energy_err": 0.01, "pairing_fraction": 0.01, "bad_particles": 0,   # max 0.0028, 0.00012, 0
     },
     "sedov-3d": {
-        "shock_radius_err": 0.05, "L1_rho_radial": 0.3, "peak_compression_err": 0.6,
-        "sphericity": 0.05, "energy_err": 0.05, "pairing_fraction": 0.05, "bad_particles": 0,
+        "shock_radius_err": Scaled(0.049, "blast", 0.1, (2.7, 9.6)),   # max 0.032
+        "L1_rho_radial": 0.7,                                           # max 0.47
+        "peak_compression_err": 0.14,                                   # max 0.090
+        "sphericity": Scaled(0.14, "blast", 1.45, (2.7, 9.6)),         # max 0.087
+        "energy_err": 0.01, "pairing_fraction": 0.01, "bad_particles": 0,   # max 0.00014, 0, 0
     },
 }
 
