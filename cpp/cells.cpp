@@ -51,32 +51,43 @@ void CellList::set_hmax(const ScalarArray& fball) {
   // A cell's supports reach every cell within its hmax: spread the maximum there,
   // so a search for the supports around a cell looks as far as they need, not as
   // far as the largest support anywhere (a hot Sedov centre, the thin side of a tube).
-  // Most supports reach only the adjacent cells: a 3x3x3 maximum filter, one axis
-  // at a time; the few that reach further are spread cell by cell.
+  // Most supports reach only the cells one or two away: maximum filters over
+  // 3x3x3 and 5x5x5 blocks, one axis at a time; the few that reach further are
+  // spread cell by cell.
   double wmin = width[0];
   for (int k = 1; k < dim; ++k) wmin = std::min(wmin, width[k]);
-  reach.resize(nc);
   std::vector<int64_t> far;
+  std::vector<double> level[2];
+  for (int L = 0; L < 2; ++L) level[L].assign(nc, 0.0);
   for (int64_t c = 0; c < nc; ++c) {
-    const bool adjacent = hmax[c] <= wmin;
-    reach[c] = adjacent ? hmax[c] : 0.0;
-    if (!adjacent) far.push_back(c);
+    if (hmax[c] <= wmin) level[0][c] = hmax[c];
+    else if (hmax[c] <= 2 * wmin) level[1][c] = hmax[c];
+    else far.push_back(c);
   }
   std::vector<double> line;
-  for (int k = 0; k < dim; ++k) {
-    const int64_t n = ncell[k];
-    if (n == 1) continue;
-    const int64_t stride = k == 0 ? 1 : (k == 1 ? ncell[0] : (int64_t)ncell[0] * ncell[1]);
-    line.resize(n);
-    for (int64_t base = 0; base < nc; ++base) {
-      if ((base / stride) % n != 0) continue;  // one line per start cell
-      for (int64_t v = 0; v < n; ++v) line[v] = reach[base + v * stride];
-      for (int64_t v = 0; v < n; ++v) {
-        const double lo = line[(v + n - 1) % n], hi = line[(v + 1) % n];
-        reach[base + v * stride] = std::max({line[v], lo, hi});
+  for (int L = 0; L < 2; ++L) {
+    const int64_t reach_cells = L + 1;
+    std::vector<double>& f = level[L];
+    for (int k = 0; k < dim; ++k) {
+      const int64_t n = ncell[k];
+      if (n == 1) continue;
+      const int64_t stride = k == 0 ? 1 : (k == 1 ? ncell[0] : (int64_t)ncell[0] * ncell[1]);
+      line.resize(n);
+      for (int64_t base = 0; base < nc; ++base) {
+        if ((base / stride) % n != 0) continue;  // one line per start cell
+        for (int64_t v = 0; v < n; ++v) line[v] = f[base + v * stride];
+        for (int64_t v = 0; v < n; ++v) {
+          double m = line[v];
+          // An axis shorter than the block is covered whole (each cell once).
+          const int64_t span = std::min(reach_cells, (n - 1) / 2 + 1);
+          for (int64_t o = 1; o <= span; ++o) m = std::max({m, line[(v + o) % n], line[(v + n - o) % n]});
+          f[base + v * stride] = m;
+        }
       }
     }
   }
+  reach.resize(nc);
+  for (int64_t c = 0; c < nc; ++c) reach[c] = std::max(level[0][c], level[1][c]);
   std::vector<Near> near;
   for (int64_t c : far) {
     const int cc[3] = {(int)(c % ncell[0]), (int)((c / ncell[0]) % ncell[1]), (int)(c / ((int64_t)ncell[0] * ncell[1]))};

@@ -1,5 +1,6 @@
 """``sphtest compare`` end to end: exit codes, refusals, JSON records, sidecar discovery, figures."""
 import json
+import os
 
 import pytest
 
@@ -111,3 +112,58 @@ def test_several_snapshots_give_a_time_series_figure(sod_run, tmp_path, capsys):
     assert code == 0
     assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == ["sod.00010.png", "sod.00020.png",
                                                                      "sod.metrics.png"]
+
+
+# ------------------------------------------------ the calibrated preset bounds on real engine runs
+
+def sphtest(argv):
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main([*map(str, argv)])
+    return exit_info.value.code
+
+
+@pytest.fixture(scope="module")
+def smoke_sod_1d(tmp_path_factory):
+    """The smoke suite's 1D Sod (ci preset, 200 + 25 particles, t = 0.6), healthy and without viscosity."""
+    folder = tmp_path_factory.mktemp("sod1d")
+    assert sphtest(["ic", "sod", "--preset", "ci", "-o", folder / "sod", "--quiet"]) == 0
+    runs = {}
+    for name, extra in (("healthy", []), ("inviscid", ["--set", "dConstAlpha=0.0", "--set", "dConstBeta=0.0"])):
+        run_dir = folder / name
+        run_dir.mkdir()
+        for suffix in (".tipsy", ".json"):
+            (run_dir / f"sod{suffix}").write_bytes((folder / f"sod{suffix}").read_bytes())
+        (run_dir / "sod.par").write_text((folder / "sod.par").read_text())
+        cwd = os.getcwd()
+        os.chdir(run_dir)
+        try:
+            assert sphtest(["run", "sod.par", "--set", "nSteps=60", "--set", "iOutInterval=60", *extra,
+                            "--threads", "1", "--quiet"]) == 0
+        finally:
+            os.chdir(cwd)
+        runs[name] = run_dir / "sod.00060"
+    return runs
+
+
+def test_healthy_smoke_sod_passes_the_calibrated_preset_and_says_what_it_did_not_judge(smoke_sod_1d, capsys):
+    code, out, err = run([smoke_sod_1d["healthy"], "--json", "-"], capsys)
+    record = json.loads(out)[0]
+    assert code == 0 and record["verdict"] == "pass" and record["preset"] == "sod-1d"
+    # 3.5 h_R of star region at t = 0.6: no post-shock plateau for the width detector yet.
+    assert record["resolution"]["star"] < 5
+    skipped = {f["metric"]: f["reason"] for f in record["not_judged"]}
+    assert set(skipped) == {"shock_width"} and "post-shock plateau" in skipped["shock_width"]
+    assert record["metrics"]["plateau_rho_err"] is not None and record["bounds"]["plateau_rho_err"] > 0.035
+    assert "not judged" in err and "shock_width" in err
+
+
+def test_inviscid_smoke_sod_fails_the_calibrated_preset_on_post_shock_noise(smoke_sod_1d, capsys):
+    code, out, _ = run([smoke_sod_1d["inviscid"], "--json", "-"], capsys)
+    record = json.loads(out)[0]
+    assert code == 1 and "v_noise" in record["failed"]
+    assert record["metrics"]["v_noise"] > 3 * record["bounds"]["v_noise"]
+
+
+def test_explicit_bound_on_an_unmeasurable_metric_fails_with_the_reason(smoke_sod_1d, capsys):
+    code, out, _ = run([smoke_sod_1d["healthy"], "--max", "shock_width=4"], capsys)
+    assert code == 1 and "shock_width: could not be measured (bound 4): the star region is" in out

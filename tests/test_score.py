@@ -118,8 +118,14 @@ def test_sedov_exact_blast_scores_ratio_one(blast):
     assert abs(m["shock_radius"] - r_s) < 1.0 / n  # within a lattice spacing
     assert m["sphericity"] < 0.02
     assert abs(m["energy_err"]) < 0.03             # lattice quadrature of the exact blast
-    assert 0.5 < m["peak_compression_ratio"] <= 1.0
+    # The peak against the same smoothed exact blast; the strong-shock ratio is a detail.
+    assert m["peak_compression_ratio"] == pytest.approx(1.0, abs=0.02)
+    assert 0.3 < result_details(scene, t, n)["peak_compression_strong_ratio"] < 1.0
     assert m["L1_rho_radial"] < 0.1
+
+
+def result_details(scene, t, n):
+    return _score(sedov_snapshot(scene, t, n), scene).details
 
 
 def test_sedov_slow_blast_ratio_matches_exact_radius_ratio(blast):
@@ -154,7 +160,7 @@ def test_bounds_overrides_and_unknown_preset():
     scene = sod_scene(10, dim=3)
     name, bounds = score.bounds_for(scene, overrides={"L1_rho": 0.001, "shock_width": 2.0})
     assert name == "sod-3d"
-    assert bounds["L1_rho"] == 0.001 and bounds["L1_P"] == score.PRESET_BOUNDS["sod-3d"]["L1_P"]
+    assert bounds["L1_rho"] == 0.001 and bounds["L1_P"] == score.bound_value(score.PRESET_BOUNDS["sod-3d"]["L1_P"])
     with pytest.raises(UserError, match="not a known preset"):
         score.bounds_for(scene, preset="sod-9d")
 
@@ -163,3 +169,107 @@ def test_bounds_overrides_and_unknown_preset():
 def test_every_preset_bound_names_a_metric_of_its_test(preset):
     test = preset.split("-")[0]
     assert set(score.PRESET_BOUNDS[preset]) <= set(score.METRICS[test])
+
+
+# ------------------------------------------------------------- calibrated, resolution-scaled bounds
+
+def test_scaled_bound_follows_its_law_in_the_span_and_never_tightens_beyond_it():
+    b = score.Scaled(0.1, "window", 1.0, (10, 100), floor=0.002)
+    assert b.at(10) == pytest.approx(0.1) and b.at(20) == pytest.approx(0.05)
+    assert b.at(1000) == pytest.approx(0.01)   # finer than measured: held at the span's end
+    assert b.at(5) == pytest.approx(0.2)       # coarser: the law, looser
+    assert b.at(None) == pytest.approx(0.1)    # unknown: the loosest measured
+    growing = score.Scaled(1.0, "star", -0.5, (4, 16), floor=0.5)
+    assert growing.at(16) == pytest.approx(2.0) and growing.at(64) == pytest.approx(4.0)
+    assert growing.at(1) == pytest.approx(1.0)  # below the span: held, not tightened
+    assert score.Scaled(0.1, "star", 2.0, (1, 1000), floor=0.02).at(100) == 0.02
+
+
+def test_preset_bounds_tighten_with_resolution_and_overrides_stay_constant():
+    scene = sod_scene(10)
+    _, coarse = score.bounds_for(scene, resolution={"window": 100, "star": 3.0})
+    _, fine = score.bounds_for(scene, resolution={"window": 800, "star": 24.0},
+                               overrides={"shock_width": 2.0})
+    assert fine["L1_rho"] < coarse["L1_rho"] / 5           # sod-1d: order 0.95 in the window
+    assert fine["plateau_rho_err"] < coarse["plateau_rho_err"] / 5
+    assert fine["shock_pos_err"] == coarse["shock_pos_err"]  # positions in h: no scaling
+    assert fine["shock_width"] == 2.0
+
+
+def test_judge_skips_metrics_not_measurable_at_this_resolution_only():
+    metrics = {"shock_width": None, "P_blip": None, "L1_rho": 0.1}
+    bounds = {"shock_width": 4.5, "P_blip": 0.2, "L1_rho": 0.05}
+    verdict, failures = score.judge(metrics, bounds, {"shock_width": "no post-shock plateau yet"})
+    assert verdict == "fail" and [f["metric"] for f in failures] == ["P_blip", "L1_rho"]
+    assert score.not_judged(metrics, bounds, {"shock_width": "why"}) == [
+        {"metric": "shock_width", "max": 4.5, "reason": "why"}]
+
+
+@pytest.mark.parametrize("preset", sorted(score.PRESET_BOUNDS))
+def test_every_scaled_bound_has_a_resolution_the_score_reports(preset):
+    per = {"sod": {"window", "star"}, "sedov": {"blast"}}[preset.split("-")[0]]
+    for name, bound in score.PRESET_BOUNDS[preset].items():
+        if isinstance(bound, score.Scaled):
+            assert bound.per in per and bound.span[0] < bound.span[1] and bound.value > 0, name
+
+
+def test_exact_sod_passes_the_calibrated_bounds_and_early_features_are_not_judged(sod1d):
+    scene, t = sod1d
+    late = _score(sod_snapshot(scene, t, NX), scene)
+    assert late.details["resolution"]["star"] > score._SHOCK_WIDTH_STAR_H and late.details["unmeasurable"] == {}
+    _, bounds = score.bounds_for(scene, resolution=late.details["resolution"])
+    assert score.judge(late.metrics, bounds, late.details["unmeasurable"]) == ("pass", [])
+    # Just after the start the star region is narrower than h_R: nothing to measure there yet.
+    early = _score(sod_snapshot(scene, 0.001 * scene["valid_until"], NX), scene)
+    star = early.details["resolution"]["star"]
+    assert star < 1.0
+    for name in ("shock_pos_err", "contact_pos_err", "plateau_rho_err", "P_blip", "v_noise", "shock_width"):
+        assert early.metrics[name] is None and "star region" in early.details["unmeasurable"][name], name
+    _, bounds = score.bounds_for(scene, resolution=early.details["resolution"])
+    verdict, failures = score.judge(early.metrics, bounds, early.details["unmeasurable"])
+    assert verdict == "pass", failures
+    assert {f["metric"] for f in score.not_judged(early.metrics, bounds, early.details["unmeasurable"])} >= {
+        "shock_width", "v_noise", "plateau_rho_err"}
+
+
+def test_sod_shifted_by_four_h_fails_the_calibrated_bounds_on_the_wave_positions(sod1d):
+    scene, t = sod1d
+    result = _score(sod_snapshot(scene, t, NX, shift=4 * 1.5 / NX), scene)
+    _, bounds = score.bounds_for(scene, resolution=result.details["resolution"])
+    verdict, failures = score.judge(result.metrics, bounds, result.details["unmeasurable"])
+    failed = {f["metric"] for f in failures}
+    assert verdict == "fail" and {"shock_pos_err", "contact_pos_err"} <= failed
+
+
+def test_sod_snapshot_time_off_by_a_fifth_fails_the_calibrated_bounds(sod1d):
+    scene, t = sod1d
+    snap = sod_snapshot(scene, t, NX)
+    snap.time = 1.2 * t
+    result = _score(snap, scene)
+    _, bounds = score.bounds_for(scene, resolution=result.details["resolution"])
+    verdict, failures = score.judge(result.metrics, bounds, result.details["unmeasurable"])
+    failed = {f["metric"] for f in failures}
+    assert verdict == "fail" and {"L1_rho", "shock_pos_err", "plateau_v_err"} <= failed
+
+
+def test_sod_window_keeps_a_kernel_support_inside_the_valid_region():
+    scene = sod_scene(NX)
+    t = scene["valid_until"]
+    result = _score(sod_snapshot(scene, t, NX), scene)
+    _, valid_hi = sod_tube(scene).valid_window(t)
+    lo, hi = result.details["window"]
+    assert hi == pytest.approx(min(0.25, valid_hi - 2 * result.details["h_right"]))
+    # At the end of validity no unshocked gas is left ahead of the shock: h_R from h_L and
+    # the masses (of the order of h_L on this one-spacing lattice); earlier from that gas's hsmooth.
+    assert result.details["h_right_from"].startswith("h_left scaled")
+    assert 0.5 < result.details["h_right"] / result.details["h_left"] < 4
+    assert _score(sod_snapshot(scene, 0.5 * t, NX), scene).details["h_right_from"] == "hsmooth"
+
+
+def test_sedov_blast_inside_a_kernel_support_is_not_judged(blast):
+    scene, _, n = blast
+    early = _score(sedov_snapshot(scene, 0.0004, n), scene)
+    assert early.details["resolution"]["blast"] < score._MIN_BLAST_H
+    for name in ("shock_radius_err", "L1_rho_radial", "peak_compression_err", "sphericity"):
+        assert early.metrics[name] is None and "kernel support" in early.details["unmeasurable"][name]
+    assert early.metrics["energy_err"] is not None

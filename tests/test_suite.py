@@ -118,6 +118,8 @@ def test_smoke_sod_1d_passes_its_bounds_with_the_stated_margin(sod_1d_case):
     summary = json.loads((where / "out" / "summary.json").read_text())
     (rec,) = summary["cases"]
     assert rec["verdict"] == "pass" and set(rec["stages"]) == {"ic", "check", "run", "compare", "analytic"}
+    # compare's own verdict (its figure, its exit code) on the calibrated preset bounds agrees.
+    assert rec["compare_verdict"] == "pass"
     for name, limit in rec["bounds"].items():  # calibrated as measured x 1.5 (or a floor)
         assert abs(rec["metrics"][name]) <= limit / 1.4, name
     assert rec["cost"]["particle_steps"] >= 60 * 225 and rec["cost"]["cpu_seconds"] > 0
@@ -159,3 +161,7 @@ def test_full_smoke_suite_passes_in_ninety_seconds(tmp_path):
     proc = _suite_cli("smoke", "--quiet", "-o", "out", "--cache", str(tmp_path / "fresh-cache"), cwd=tmp_path)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert time.time() - start < 90
+    # Every scene case's compare verdict (preset bounds at its resolution) agrees with the suite's.
+    cases = json.loads((tmp_path / "out" / "summary.json").read_text())["cases"]
+    verdicts = {r["case"]: r.get("compare_verdict") for r in cases if r["kind"] == "scene"}
+    assert len(verdicts) == 6 and set(verdicts.values()) == {"pass"}, verdicts

@@ -1,7 +1,8 @@
 """Scores: metrics of a snapshot against its scene's exact solution, bounds and verdicts.
 
 Sod (``score_sod``), inside the valid window (where the periodic tube's second
-interface has not reached, and |x - x0| < Lx/4 as in the thesis):
+interface has not reached, less a kernel support 2h that the run feels its waves
+earlier, and |x - x0| < Lx/4 as in the thesis):
 
 - ``L1_rho``, ``L1_P``, ``L1_v``, ``L1_u``: mean over the particles of |q_i - q(x_i)|,
   normalised by rho_L, P_L, c_L (the left sound speed) and P_L/rho_L, so they compare
@@ -13,7 +14,8 @@ interface has not reached, and |x - x0| < Lx/4 as in the thesis):
   gas; the left interparticle spacing (m/rho_L)^(1/dim) when the snapshot has no
   hsmooth) -- except ``shock_pos_err`` (and ``shock_width``), in units of **h_R**,
   the same for the unshocked gas ahead of the shock, which sets the resolution
-  there (with equal masses h_R = 2 h_L in 3D, 8 h_L in 1D). A position is where the binned density crosses a level: the shock the
+  there (with equal masses h_R = 2 h_L in 3D, 8 h_L in 1D; measured on the unshocked gas of
+  the whole valid tube, else h_L scaled by (m/rho)^(1/dim)). A position is where the binned density crosses a level: the shock the
   midpoint of rho*_R and rho_R, the contact the midpoint of rho*_L and rho*_R, the
   rarefaction head and tail 2% of the fan's jump below rho_L and above rho*_L
   (on a running mean over >= 16 particles instead of bins).
@@ -35,13 +37,26 @@ Sedov (``score_sedov``), radii from the blast centre (minimum image):
   the exact density sampled at the run's own particles and binned the same way
   (bias-free), ``shock_radius_err`` = ratio - 1.
 - ``L1_rho_radial``: mean over the bins inside 1.2 r_s of |rho_bin - rho(r_centre)| / rho0.
-- ``peak_compression``: binned peak rho / rho0; ``peak_compression_ratio``: over the
-  strong-shock value (gamma+1)/(gamma-1); ``peak_compression_err`` = ratio - 1.
+- ``peak_compression``: binned peak rho / rho0; ``peak_compression_ratio``: over the peak
+  of the exact blast smoothed by the run's own kernel widths (as the shock radius: at
+  r_s of a few h the kernel, not the code, sets the peak; the ratio over the
+  strong-shock (gamma+1)/(gamma-1) is ``details["peak_compression_strong_ratio"]``);
+  ``peak_compression_err`` = ratio - 1.
 - ``sphericity``: std/mean of the shock radius over direction cones.
 - ``energy_err``: (kinetic + thermal - ambient thermal) / injected energy - 1.
 
 Every bound is a maximum of the metric's **absolute value**; ratios are
 informative, their ``*_err`` companions are what bounds apply to.
+
+Resolution and measurability. ``details["resolution"]`` holds the variables the preset
+bounds scale with (:class:`Scaled`): Sod ``window`` (the compared window in h_L) and
+``star`` (the star region, contact to shock, in h_R: how far the waves have separated),
+Sedov ``blast`` (r_s in h0). A metric whose estimator has nothing to measure at this
+resolution -- the waves not apart yet (star region < 1 h_R; left plateau < 2.5 h_L), a
+shock width before a post-shock plateau can form (< 5 h_R) or with the shock leaving the
+window, a feature the estimator does not find on the exact solution sampled the same
+way, a blast inside r_s < 2.5 h0 -- is None with the reason in
+``details["unmeasurable"]``; :func:`judge` does not count those as failures.
 """
 from __future__ import annotations
 
