@@ -102,8 +102,8 @@ class Scaled:
 
 # Bounds per scene preset: max |metric|, calibrated on sphtest's own healthy runs.
 #
-# Measured 2026-12-14 on commits 2364d20 (engine) / a38922c (engine rebuilt mid-way;
-# the smoke suite gives the same values on both to 3 digits), one engine thread, every
+# Measured 2026-12-14 on commits 2364d20 / a38922c (the engine was rebuilt mid-way; the
+# smoke suite gives the same values to 3 digits there and on 11ef0b6), one thread, every
 # snapshot of the default runs (Sod t = 0.1 ... 1.0, Sedov t = 0.025 ... 0.15) of:
 #   sod-1d: ci and ladder-1d 80, 160, 320, 640, 1280 (window 65-1280 h_L, star 0.2-37 h_R)
 #   sod-2d: ci-2d 64, 256, 512 and ladder-2d 64, 128, 256 (window 46-406 h_L)
@@ -121,7 +121,7 @@ class Scaled:
 # of about 1 % of c") and pairing, 0.01 for Sedov's energy error (conservation, not
 # resolution: 0.31 % at most here, 0.13 % in a point blast; pkdgrav3's own steps gain 7.7 %). Metrics the snapshot cannot resolve (see the _MIN_* below)
 # are not judged at all. What these bounds catch (same runs, broken on purpose): no
-# viscosity (v_noise 0.25-0.43 against bounds of 0.05-0.13 at the smoke size; Sedov radius,
+# viscosity (v_noise 0.25-0.6 against bounds of 0.04-0.14 at the smoke size; Sedov radius,
 # peak and energy in 1D/2D), a wrong gamma in the run (plateau_rho_err 0.15-0.17, L1; Sedov
 # energy_err 0.10-0.14) and a snapshot time off by 20 % (L1, plateaus, shock position; Sedov
 # radius). Recalibrate after a physics change: run the ladders, re-fit, keep the rule.
