@@ -1,5 +1,9 @@
 #include "density.hpp"
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -34,6 +38,22 @@ namespace {
 
 // Interleaved partial sums of the per-particle loops (vector width of AVX-512 doubles).
 constexpr int LANES = 8;
+
+// The cells holding a particle of `list`, each once, increasing (all of them
+// when the list is every particle).
+std::vector<int64_t> cells_of(const std::vector<uint32_t>& list, const CellList& cells) {
+  std::vector<int64_t> out;
+  if ((int64_t)list.size() == (int64_t)cells.cell_of.size()) {
+    out.resize(cells.ncells());
+    for (int64_t c = 0; c < cells.ncells(); ++c) out[c] = c;
+    return out;
+  }
+  out.reserve(list.size());
+  for (uint32_t i : list) out.push_back(cells.cell_of[i]);
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
 
 double half_min_box(const Config& cfg) {
   double m = cfg.box[0];
@@ -246,15 +266,17 @@ struct Solver {
 
   template <int KT>
   DensityResult run() const {
-    const int64_t n = p.size(), ncells = cells.ncells();
+    const std::vector<int64_t> todo = cells_of(p.density_list, cells);
+    const int64_t ntodo = (int64_t)todo.size();
     int64_t interactions = 0, failed = -1;
     int max_iter = 0;
     std::string failure;
-#pragma omp parallel reduction(+ : interactions) reduction(max : max_iter) if (n > PARALLEL_MIN)
+#pragma omp parallel reduction(+ : interactions) reduction(max : max_iter) if ((int64_t)p.density_list.size() > PARALLEL_MIN)
     {
       Scratch s;
 #pragma omp for schedule(dynamic, 4)
-      for (int64_t c = 0; c < ncells; ++c) {
+      for (int64_t t = 0; t < ntodo; ++t) {
+        const int64_t c = todo[t];
         // One batch for the cell: within the largest first search radius of its particles.
         double R = 0.0;
         for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
@@ -281,22 +303,41 @@ struct Solver {
 }  // namespace
 
 void mark_density_needs(Particles& p, CellList& cells) {
-  const int64_t n = p.size(), ncells = cells.ncells();
-  int64_t nactive = 0;
-  for (int64_t i = 0; i < n; ++i) nactive += p.active[i];
+  const int64_t n = p.size(), nactive = (int64_t)p.active_list.size();
   // From whichever side is smaller: the active particles mark their neighbours,
   // or each inactive particle looks for an active one. The same set either way.
   const bool from_active = 2 * nactive <= n;
-  for (int64_t i = 0; i < n; ++i) p.needs_density[i] = from_active ? 0 : p.active[i];
+  if (from_active) {
+    for (uint32_t i : p.density_list) p.needs_density[i] = 0;  // the last substep's marks
+  } else {
+    for (int64_t i = 0; i < n; ++i) p.needs_density[i] = p.active[i];
+  }
+  // The cells to search from: those of the active particles, or every cell.
+  std::vector<int64_t> todo = from_active ? cells_of(p.active_list, cells) : std::vector<int64_t>();
+  if (!from_active) {
+    todo.resize(cells.ncells());
+    for (int64_t c = 0; c < cells.ncells(); ++c) todo[c] = c;
+  }
+  const int64_t ntodo = (int64_t)todo.size();
   cells.set_hmax(p.fball);  // reach: how far supports around each cell extend
   const double* fball = p.fball.data();
+  std::vector<std::vector<uint32_t>> marked;  // per thread, from_active
 #pragma omp parallel if (n > PARALLEL_MIN)
   {
+#ifdef _OPENMP
+    const int nt = omp_get_num_threads(), tid = omp_get_thread_num();
+#else
+    const int nt = 1, tid = 0;
+#endif
+#pragma omp single
+    marked.resize(nt);
+    std::vector<uint32_t>& mine = marked[tid];
     CellBatch batch;
     std::vector<uint32_t> k;
     std::vector<double> dx, dy, dz, r2;
 #pragma omp for schedule(dynamic, 4)
-    for (int64_t c = 0; c < ncells; ++c) {
+    for (int64_t t = 0; t < ntodo; ++t) {
+      const int64_t c = todo[t];
       // The particles of this cell that search: active ones (from_active) or inactive ones.
       double Hmax = 0.0;
       for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
@@ -320,8 +361,7 @@ void mark_density_needs(Particles& p, CellList& cells) {
           if (!(r2[h] < Hi2 || r2[h] < Hj * Hj)) continue;
           const uint32_t j = batch.j[k[h]];
           if (from_active) {
-#pragma omp atomic write
-            p.needs_density[j] = 1;
+            mine.push_back(j);
           } else if (p.active[j]) {
             p.needs_density[i] = 1;  // only this thread writes i's flag
             break;
@@ -329,6 +369,16 @@ void mark_density_needs(Particles& p, CellList& cells) {
         }
       }
     }
+  }
+  p.density_list.clear();
+  if (from_active) {
+    for (const auto& m : marked) p.density_list.insert(p.density_list.end(), m.begin(), m.end());
+    std::sort(p.density_list.begin(), p.density_list.end());
+    p.density_list.erase(std::unique(p.density_list.begin(), p.density_list.end()), p.density_list.end());
+    for (uint32_t j : p.density_list) p.needs_density[j] = 1;
+  } else {
+    for (int64_t i = 0; i < n; ++i)
+      if (p.needs_density[i]) p.density_list.push_back((uint32_t)i);
   }
 }
 

@@ -35,7 +35,7 @@ ForceRecord record_of(const Particles& p, const Kernel& K, int64_t i) {
 template <int KT>
 ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg, const IdealGas& eos,
                        ForceScratch& scratch) {
-  const int64_t n = p.size();
+  const int64_t nactive = (int64_t)p.active_list.size();
   const PairSettings s{cfg.alpha, cfg.beta, cfg.conductivity, cfg.balsara, cfg.isentropic, cfg.pkdgrav_steps};
   const ForceRecord* rec = scratch.records.data();
   int* max_nb_rung = scratch.max_nb_rung.data();
@@ -43,12 +43,13 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
 #ifdef SPH_PAIRS_AVX512
   const bool simd = cfg.simd;
 #endif
-#pragma omp parallel reduction(+ : interactions, updates) if (n > PARALLEL_MIN)
+#pragma omp parallel reduction(+ : interactions, updates) if (nactive > PARALLEL_MIN)
   {
   std::vector<uint32_t> nbrs;
 #pragma omp for schedule(dynamic, 64)
-  for (int64_t i = 0; i < n; ++i) {
-    if (!p.active[i]) continue;
+  for (int64_t slot = 0; slot < nactive; ++slot) {
+    const uint32_t i = p.active_list[slot];
+    const int64_t s0 = nb.scatter_start[slot], s1 = nb.scatter_start[slot + 1];
     const ForceRecord& a = rec[i];
     double ax = 0, ay = 0, az = 0, du = 0;
     double max_signal = (1.0 + 0.6 * cfg.alpha) * a.c;
@@ -59,7 +60,7 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
       // Every j with r < max(H_i, H_j): i's gather list (itself included: r = 0
       // adds nothing) and the j that see i, padded with i to whole lanes.
       nbrs.assign(nb.gather[i].begin(), nb.gather[i].end());
-      nbrs.insert(nbrs.end(), nb.scatter.begin() + nb.scatter_start[i], nb.scatter.begin() + nb.scatter_start[i + 1]);
+      nbrs.insert(nbrs.end(), nb.scatter.begin() + s0, nb.scatter.begin() + s1);
       while (nbrs.size() % 8) nbrs.push_back((uint32_t)i);
       PairLanes lanes(max_signal);
       for (size_t c = 0; c < nbrs.size(); c += 8)
@@ -94,7 +95,7 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
     {
       for (uint32_t j : nb.gather[i])
         if (j != i) pair(j);
-      for (int64_t k = nb.scatter_start[i]; k < nb.scatter_start[i + 1]; ++k) pair(nb.scatter[k]);
+      for (int64_t k = s0; k < s1; ++k) pair(nb.scatter[k]);
     }
     p.acc(i, 0) = ax; p.acc(i, 1) = ay; p.acc(i, 2) = az;
     p.dent[i] = eos.dent_from_du(du, a.rho);
@@ -114,12 +115,13 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
 }  // namespace
 
 void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, ForceScratch& scratch) {
-  const int64_t n = p.size();
+  const int64_t nlist = (int64_t)p.density_list.size(), nactive = (int64_t)p.active_list.size();
   auto& found = scratch.found;
+  for (int64_t k = 0; k < nactive; ++k) nb.scatter_slot[p.active_list[k]] = k;
   // Each thread scans a fixed, increasing range of j, so the pairs joined in
   // thread order are sorted by j; a stable counting sort by i then gives lists
   // sorted by (i, j) whatever the number of threads.
-#pragma omp parallel if (n > PARALLEL_MIN)
+#pragma omp parallel if (nlist > PARALLEL_MIN)
   {
 #ifdef _OPENMP
     const int nt = omp_get_num_threads(), t = omp_get_thread_num();
@@ -132,9 +134,9 @@ void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, Fo
       for (auto& f : found) f.clear();
     }
     std::vector<std::pair<uint32_t, uint32_t>>& mine = found[t];
-    const int64_t lo = n * t / nt, hi = n * (t + 1) / nt;
-    for (int64_t j = lo; j < hi; ++j) {
-      if (!p.needs_density[j]) continue;
+    const int64_t lo = nlist * t / nt, hi = nlist * (t + 1) / nt;
+    for (int64_t q = lo; q < hi; ++q) {
+      const uint32_t j = p.density_list[q];  // the particles whose lists are current
       const double Hj = p.fball[j];
       for (uint32_t i : nb.gather[j]) {
         // r < H_j <= H_i: i sees j too (gather lists hold r^2 < H^2, the test below).
@@ -142,17 +144,18 @@ void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, Fo
         if (Hj <= Hi || !p.active[i]) continue;
         double d[3];
         separation(&p.pos(i, 0), &p.pos(j, 0), cfg.box, cfg.dim, d);
-        if (norm2(d) >= Hi * Hi) mine.push_back({i, (uint32_t)j});  // j sees i, i does not see j
+        if (norm2(d) >= Hi * Hi) mine.push_back({(uint32_t)nb.scatter_slot[i], j});  // j sees i, i does not see j
       }
     }
   }
-  nb.scatter_start.assign(n + 1, 0);
+  // CSR over the active particles' slots.
+  nb.scatter_start.assign(nactive + 1, 0);
   int64_t total = 0;
   for (const auto& f : found) {
     total += (int64_t)f.size();
     for (const auto& e : f) nb.scatter_start[e.first + 1]++;
   }
-  for (int64_t i = 0; i < n; ++i) nb.scatter_start[i + 1] += nb.scatter_start[i];
+  for (int64_t k = 0; k < nactive; ++k) nb.scatter_start[k + 1] += nb.scatter_start[k];
   nb.scatter.resize(total);
   std::vector<int64_t>& fill = scratch.fill;
   fill.assign(nb.scatter_start.begin(), nb.scatter_start.end() - 1);
@@ -165,11 +168,11 @@ ForceResult compute_forces(Particles& p, NeighbourLists& nb, const Kernel& K, co
   const int64_t n = p.size();
   build_scatter(p, nb, cfg, scratch);
   scratch.records.resize(n);
-  scratch.max_nb_rung.assign(n, 0);
+  scratch.max_nb_rung.resize(n);  // set for the active particles
   ForceRecord* rec = scratch.records.data();
-#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
-  for (int64_t i = 0; i < n; ++i)
-    if (p.needs_density[i]) rec[i] = record_of(p, K, i);
+  const int64_t nlist = (int64_t)p.density_list.size();
+#pragma omp parallel for schedule(static) if (nlist > PARALLEL_MIN)
+  for (int64_t q = 0; q < nlist; ++q) rec[p.density_list[q]] = record_of(p, K, p.density_list[q]);
   switch (K.type) {  // the kernel type a constant in the pair loop
     case CUBIC_SPLINE: return force_loop<CUBIC_SPLINE>(p, nb, cfg, eos, scratch);
     case WENDLAND_C2: return force_loop<WENDLAND_C2>(p, nb, cfg, eos, scratch);

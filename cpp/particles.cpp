@@ -16,6 +16,29 @@ void Particles::resize(int64_t n) {
   iorder.resize(n);
   for (int64_t i = 0; i < n; ++i) iorder[i] = i;
   active.assign(n, 1); needs_density.assign(n, 1); too_large.assign(n, 0);
+  set_all_active();
+  set_all_need_density();
+}
+
+static void all_indices(std::vector<uint32_t>& list, size_t n) {
+  list.resize(n);
+  for (size_t i = 0; i < n; ++i) list[i] = (uint32_t)i;
+}
+
+void Particles::set_all_active() {
+  std::fill(active.begin(), active.end(), 1);
+  all_indices(active_list, active.size());
+}
+
+void Particles::set_all_need_density() {
+  std::fill(needs_density.begin(), needs_density.end(), 1);
+  all_indices(density_list, needs_density.size());
+}
+
+void Particles::list_active() {
+  active_list.clear();
+  for (size_t i = 0; i < active.size(); ++i)
+    if (active[i]) active_list.push_back((uint32_t)i);
 }
 
 template <typename A>
@@ -43,13 +66,19 @@ void Particles::permute(const std::vector<int64_t>& perm) {
   permute_rows(rung, perm);
   permute_rows(iorder, perm);
   permute_vec(active, perm); permute_vec(needs_density, perm); permute_vec(too_large, perm);
+  // Flags moved with their particles; the index lists follow them.
+  list_active();
+  density_list.clear();
+  for (size_t i = 0; i < needs_density.size(); ++i)
+    if (needs_density[i]) density_list.push_back((uint32_t)i);
 }
 
 void NeighbourLists::resize(int64_t n) {
   gather.assign(n, {});
   gather_valid = false;
   scatter.clear();
-  scatter_start.assign(n + 1, 0);
+  scatter_start.assign(1, 0);
+  scatter_slot.assign(n, 0);
 }
 
 void NeighbourLists::permute(const std::vector<int64_t>& perm) {
@@ -62,7 +91,7 @@ void NeighbourLists::permute(const std::vector<int64_t>& perm) {
   for (auto& list : gather)
     for (uint32_t& j : list) j = new_index[j];
   scatter.clear();
-  scatter_start.assign(perm.size() + 1, 0);
+  scatter_start.assign(1, 0);
 }
 
 }  // namespace sph

@@ -24,8 +24,15 @@ struct Particles {
   IntArray rung;
   IndexArray iorder;         // index of each particle in the input
   std::vector<uint8_t> active, needs_density, too_large;
+  // The indices whose active / needs_density flag is set, increasing: a substep
+  // with few active particles walks these, not every particle.
+  std::vector<uint32_t> active_list, density_list;
 
   int64_t size() const { return mass.size(); }
+  void set_all_active();
+  void set_all_need_density();
+  // active_list (and the count) from the active flags.
+  void list_active();
   void resize(int64_t n);
   // Reorder every array by perm (new[i] = old[perm[i]]).
   void permute(const std::vector<int64_t>& perm);
@@ -38,7 +45,10 @@ struct Particles {
 struct NeighbourLists {
   std::vector<std::vector<uint32_t>> gather;
   bool gather_valid = false;  // every particle's gather list is current (a full density pass)
+  // scatter of the k-th active particle: scatter[scatter_start[k] .. scatter_start[k + 1]);
+  // scatter_slot[i] = k for active i (other entries are stale).
   std::vector<int64_t> scatter_start;
+  std::vector<int64_t> scatter_slot;
   std::vector<uint32_t> scatter;
 
   void resize(int64_t n);

@@ -166,18 +166,20 @@ void Simulation::density_pass(const char* when, bool cells_current) {
     PhaseTimer timer(phase_seconds_[PHASE_DENSITY]);
     res = sph::compute_density(p_, nb_, cells_, kernel_, cfg_, eos_);
   }
-  nb_.gather_valid = std::all_of(p_.needs_density.begin(), p_.needs_density.end(), [](uint8_t x) { return x != 0; });
+  nb_.gather_valid = (int64_t)p_.density_list.size() == p_.size();
   density_interactions += res.interactions;
   if (res.failed >= 0) fault(res.failed, res.failure);
   auto bad_rho = [&](int64_t i) { return !(p_.rho[i] > 0) || !std::isfinite(p_.rho[i]); };
   auto bad_omega = [&](int64_t i) { return !std::isfinite(p_.omega[i]) || !(p_.omega[i] > 0); };
-  const int64_t i = first_where(p_.size(), [&](int64_t i) { return p_.needs_density[i] && (bad_rho(i) || bad_omega(i)); });
+  const std::vector<uint32_t>& list = p_.density_list;
+  const int64_t q = first_where((int64_t)list.size(), [&](int64_t q) { return bad_rho(list[q]) || bad_omega(list[q]); });
+  const int64_t i = q < 0 ? -1 : (int64_t)list[q];
   if (i >= 0 && bad_rho(i)) fault(i, "density " + fmt(p_.rho[i]) + " is not positive and finite");
   if (i >= 0) fault(i, "grad-h factor Omega " + fmt(p_.omega[i]) + " is not positive and finite");
 }
 
 void Simulation::compute_density() {
-  std::fill(p_.needs_density.begin(), p_.needs_density.end(), 1);
+  p_.set_all_need_density();
   const bool first = !ent_ready_;
   const ScalarArray u_in = p_.u;  // the density pass overwrites u from the (not yet converted) ent
   density_pass(first ? "initial density" : "density");
@@ -196,7 +198,7 @@ void Simulation::compute_forces() {
   compute_density();
   p_.vpred = p_.vel;
   p_.entpred = p_.ent;
-  std::fill(p_.active.begin(), p_.active.end(), 1);
+  p_.set_all_active();
   force_pass("forces");
   forces_ready_ = true;
 }
@@ -240,9 +242,11 @@ void Simulation::force_pass(const char* when) {
   }
   force_interactions += res.interactions;
   particle_updates += res.updates;
-  const int64_t i = first_where(p_.size(), [&](int64_t i) {
-    return p_.active[i] && (!finite3(p_.acc, i) || !std::isfinite(p_.dent[i]));
+  const std::vector<uint32_t>& list = p_.active_list;
+  const int64_t q = first_where((int64_t)list.size(), [&](int64_t q) {
+    return !finite3(p_.acc, list[q]) || !std::isfinite(p_.dent[list[q]]);
   });
+  const int64_t i = q < 0 ? -1 : (int64_t)list[q];
   if (i >= 0 && !finite3(p_.acc, i)) fault(i, "acceleration is not finite");
   if (i >= 0) fault(i, "energy derivative is not finite");
 }
@@ -287,7 +291,7 @@ StepStats Simulation::step(double dDelta) {
   StepStats st;
   const int64_t d0 = density_interactions, f0 = force_interactions, u0 = particle_updates;
   if (!forces_ready_) {
-    std::fill(p_.active.begin(), p_.active.end(), 1);
+    p_.set_all_active();
     force_pass("initial forces");
     forces_ready_ = true;
   }
@@ -343,8 +347,9 @@ StepStats Simulation::step(double dDelta) {
       p_.active[i] = (t_end[i] == Tn);
       nactive += p_.active[i];
     }
+    p_.list_active();
     if (nactive == n) {
-      std::fill(p_.needs_density.begin(), p_.needs_density.end(), 1);
+      p_.set_all_need_density();
     } else {
       rebuild_cells();
       PhaseTimer timer(phase_seconds_[PHASE_MARKING]);
@@ -355,9 +360,9 @@ StepStats Simulation::step(double dDelta) {
     // Closing kicks and new rungs of the active particles.
     const bool base_end = (Tn == Tend);
     int64_t bad_ent = n;  // the first particle whose thermal variable went non-positive
-#pragma omp parallel for schedule(static) reduction(min : bad_ent) if (n > PARALLEL_MIN)
-    for (int64_t i = 0; i < n; ++i) {
-      if (!p_.active[i]) continue;
+#pragma omp parallel for schedule(static) reduction(min : bad_ent) if (nactive > PARALLEL_MIN)
+    for (int64_t k = 0; k < nactive; ++k) {
+      const int64_t i = p_.active_list[k];
       const double half = 0.5 * ticks_to_time(t_end[i] - t_start[i]);
       p_.vel.row(i) += p_.acc.row(i) * half;
       p_.ent[i] += p_.dent[i] * half;
@@ -383,8 +388,8 @@ StepStats Simulation::step(double dDelta) {
     // above an active particle has its step cut short to end on the limiter's
     // grid, its opening kick corrected to the shorter step.
     if (cfg_.rung_limiter && !base_end) {
-      for (int64_t i = 0; i < n; ++i) {
-        if (!p_.active[i]) continue;
+      for (int64_t k = 0; k < nactive; ++k) {
+        const int64_t i = p_.active_list[k];
         const int floor_rung = (int)p_.rung[i] - 2;
         if (floor_rung <= 0) continue;
         auto wake = [&](int64_t j) {
@@ -399,7 +404,7 @@ StepStats Simulation::step(double dDelta) {
           p_.rung[j] = floor_rung;
         };
         for (uint32_t j : nb_.gather[i]) wake(j);
-        for (int64_t k = nb_.scatter_start[i]; k < nb_.scatter_start[i + 1]; ++k) wake(nb_.scatter[k]);
+        for (int64_t s = nb_.scatter_start[k]; s < nb_.scatter_start[k + 1]; ++s) wake(nb_.scatter[s]);
       }
     }
     T = Tn;
