@@ -1,5 +1,7 @@
 #include "cells.hpp"
 
+#include "config.hpp"
+
 #include <algorithm>
 
 namespace sph {
@@ -32,16 +34,26 @@ void CellList::build(const Vec3Array& pos, int dim_, const double* box_, double 
   const int64_t nc = ncells();
   cell_of.resize(n);
   start.assign(nc + 1, 0);
+#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
   for (int64_t i = 0; i < n; ++i) {
     int c[3];
     coords_of(&pos(i, 0), c);
     cell_of[i] = cell_index(c[0], c[1], c[2]);
-    start[cell_of[i] + 1]++;
   }
+  for (int64_t i = 0; i < n; ++i) start[cell_of[i] + 1]++;
   for (int64_t c = 0; c < nc; ++c) start[c + 1] += start[c];
   index.resize(n);
   std::vector<int64_t> fill(start.begin(), start.end() - 1);
   for (int64_t i = 0; i < n; ++i) index[fill[cell_of[i]]++] = i;
+}
+
+void CellList::renumber_sorted() {
+  const int64_t n = (int64_t)index.size();
+  std::vector<int64_t> sorted(n);
+  for (int64_t c = 0; c < ncells(); ++c)
+    for (int64_t s = start[c]; s < start[c + 1]; ++s) sorted[s] = c;
+  cell_of.swap(sorted);
+  for (int64_t i = 0; i < n; ++i) index[i] = i;
 }
 
 void CellList::set_hmax(const ScalarArray& fball) {

@@ -24,6 +24,9 @@ struct CellList {
 
   // Build for particles at pos with cells no narrower than min_width.
   void build(const Vec3Array& pos, int dim, const double* box, double min_width);
+  // The same cells after the particles were reordered by `index` (Particles::permute):
+  // particle i is now slot i, so no positions need binning again.
+  void renumber_sorted();
   // Record each cell's largest support radius, and from it how far the supports
   // around each cell reach (for mark_density_needs); call after build and fBall changes.
   void set_hmax(const ScalarArray& fball);

@@ -108,12 +108,10 @@ void Simulation::sort_by_cell() {
   std::nth_element(h.begin(), mid, h.end());
   cell_width_ = 1.1 * *mid;
   rebuild_cells();
-  {
-    PhaseTimer timer(phase_seconds_[PHASE_CELLS]);
-    p_.permute(cells_.index);
-    nb_.permute(cells_.index);
-  }
-  rebuild_cells();
+  PhaseTimer timer(phase_seconds_[PHASE_CELLS]);
+  p_.permute(cells_.index);
+  nb_.permute(cells_.index);
+  cells_.renumber_sorted();
 }
 
 Totals Simulation::totals() const {
