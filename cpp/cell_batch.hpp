@@ -3,6 +3,7 @@
 // compiler vectorises, not a walk through cells and scattered positions.
 #pragma once
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -25,7 +26,8 @@ struct CellBatch {
   std::vector<Segment> segments;
   bool per_pair[3] = {false, false, false};  // axes walked in full: minimum image per pair
   bool any_per_pair = false;
-  double radius = 0;                         // every particle within this of the cell is here
+  double radius = 0;                         // every particle within this of the cell's members is here
+  double skin = 0;                           // the cell list's skin when built
   std::vector<uint32_t> j;                   // particle index
   std::vector<double> x, y, z;               // unshifted positions
   std::vector<double> h;                     // supports (when build is given them)
@@ -33,20 +35,24 @@ struct CellBatch {
 
   int64_t size() const { return (int64_t)j.size(); }
 
-  // Every particle within `radius` of any point of cell `c` (with its fBall if given).
+  // Every particle within `radius` of any particle listed in cell `c` (with its
+  // fBall if given). Listed particles are within skin of their cells, so the
+  // cells within radius + 2 skin are walked and particles kept within radius + skin.
   void build(const CellList& cells, const Vec3Array& pos, int64_t c, double radius_,
              const double* fball = nullptr) {
     radius = radius_;
+    skin = cells.skin;
+    const double walk = radius + 2 * skin, keep = radius + skin;
     const int cc[3] = {(int)(c % cells.ncell[0]), (int)((c / cells.ncell[0]) % cells.ncell[1]),
                        (int)(c / ((int64_t)cells.ncell[0] * cells.ncell[1]))};
-    cells.cells_near(cc, radius, near);
+    cells.cells_near(cc, walk, near);
     double clo[3], chi[3];
     for (int k = 0; k < 3; ++k) {
       clo[k] = -0.5 * cells.box[k] + cc[k] * cells.width[k];
       chi[k] = clo[k] + cells.width[k];
     }
-    // A hair beyond the radius: rounding in the shifted coordinates must not drop a pair.
-    const double keep2 = radius * radius * (1.0 + 1e-12);
+    // A hair beyond: rounding in the shifted coordinates must not drop a pair.
+    const double keep2 = keep * keep * (1.0 + 1e-12);
     segments.clear();
     any_per_pair = false;
     for (int k = 0; k < 3; ++k) {
@@ -67,14 +73,14 @@ struct CellBatch {
         gap2 += g * g;
         far2 += f * f;
       }
-      if (gap2 >= radius * radius) continue;
+      if (gap2 >= walk * walk) continue;
       const int64_t b = cells.start[nc.cell], e = cells.start[nc.cell + 1];
       if (b == e) continue;
       Segment s;
       s.begin = n;
       // A near cell only partly in reach (the corners of a 3x3x3 block, the outer
       // layer of 5x5x5) keeps only its particles within reach of this cell's box.
-      const bool whole = far2 < radius * radius;
+      const bool whole = std::sqrt(far2) + skin < keep * (1.0 - 1e-12);
       bool test[3];
       for (int k = 0; k < 3; ++k) test[k] = k < cells.dim && !nc.per_pair[k];
       for (int64_t q = b; q < e; ++q) {
@@ -110,7 +116,7 @@ struct CellBatch {
   // simd = false takes the scalar loop where the vector one exists (tests compare them).
   int64_t select(const double* xi, double R, const double* box, int dim, uint32_t* out_k, double* out_dx,
                  double* out_dy, double* out_dz, double* out_r2, bool simd = true) const {
-    const double R2 = R * R;
+    const double R2 = R * R, reach = R + skin;  // a segment's particles are within skin of its cell
     int64_t n = 0;
     for (const Segment& s : segments) {
       double gap2 = 0.0;
@@ -119,7 +125,7 @@ struct CellBatch {
         const double g = xi[k] < s.lo[k] ? s.lo[k] - xi[k] : (xi[k] > s.hi[k] ? xi[k] - s.hi[k] : 0.0);
         gap2 += g * g;
       }
-      if (gap2 >= R2) continue;
+      if (gap2 >= reach * reach) continue;
       if (!any_per_pair) {
         n = select_shifted(xi, R2, s, n, out_k, out_dx, out_dy, out_dz, out_r2, simd);
         continue;

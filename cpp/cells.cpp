@@ -30,6 +30,7 @@ void CellList::build(const Vec3Array& pos, int dim_, const double* box_, double 
     }
     width[k] = box[k] / ncell[k];
   }
+  skin = 0;
   const int64_t n = pos.rows();
   const int64_t nc = ncells();
   cell_of.resize(n);
@@ -71,9 +72,12 @@ void CellList::set_hmax(const ScalarArray& fball) {
   std::vector<int64_t> far;
   std::vector<double> level[2];
   for (int L = 0; L < 2; ++L) level[L].assign(nc, 0.0);
+  // A support listed in a cell reaches from anywhere within skin of it, to
+  // particles up to skin from theirs: 2 skin_max beyond its radius.
+  const double margin = 2 * skin_max;
   for (int64_t c = 0; c < nc; ++c) {
-    if (hmax[c] <= wmin) level[0][c] = hmax[c];
-    else if (hmax[c] <= 2 * wmin) level[1][c] = hmax[c];
+    if (hmax[c] + margin <= wmin) level[0][c] = hmax[c];
+    else if (hmax[c] + margin <= 2 * wmin) level[1][c] = hmax[c];
     else far.push_back(c);
   }
   std::vector<double> line;
@@ -103,7 +107,19 @@ void CellList::set_hmax(const ScalarArray& fball) {
   std::vector<Near> near;
   for (int64_t c : far) {
     const int cc[3] = {(int)(c % ncell[0]), (int)((c / ncell[0]) % ncell[1]), (int)(c / ((int64_t)ncell[0] * ncell[1]))};
-    cells_near(cc, hmax[c], near);
+    cells_near(cc, hmax[c] + margin, near);
+    for (const Near& nb : near) reach[nb.cell] = std::max(reach[nb.cell], hmax[c]);
+  }
+}
+
+void CellList::grow_hmax(const ScalarArray& fball, const std::vector<uint32_t>& changed) {
+  std::vector<Near> near;
+  for (uint32_t i : changed) {
+    const int64_t c = cell_of[i];
+    if (fball[i] <= hmax[c]) continue;
+    hmax[c] = fball[i];
+    const int cc[3] = {(int)(c % ncell[0]), (int)((c / ncell[0]) % ncell[1]), (int)(c / ((int64_t)ncell[0] * ncell[1]))};
+    cells_near(cc, hmax[c] + 2 * skin_max, near);
     for (const Near& nb : near) reach[nb.cell] = std::max(reach[nb.cell], hmax[c]);
   }
 }

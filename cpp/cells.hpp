@@ -21,6 +21,11 @@ struct CellList {
   std::vector<int64_t> cell_of;
   std::vector<double> hmax;   // largest fBall in each cell
   std::vector<double> reach;  // largest fBall of any cell whose supports can touch this cell
+  // Particles move after the build while the list is kept (a substep with few
+  // active particles does not rebuild it): skin bounds how far any particle is
+  // from the cell it is listed in; searches widen their cell walks by it, never
+  // their distance tests. skin_max is the most it may grow before a rebuild.
+  double skin = 0, skin_max = 0;
 
   // Build for particles at pos with cells no narrower than min_width.
   void build(const Vec3Array& pos, int dim, const double* box, double min_width);
@@ -28,8 +33,10 @@ struct CellList {
   // particle i is now slot i, so no positions need binning again.
   void renumber_sorted();
   // Record each cell's largest support radius, and from it how far the supports
-  // around each cell reach (for mark_density_needs); call after build and fBall changes.
+  // around each cell reach (for mark_density_needs), allowing for skin_max; call after build.
   void set_hmax(const ScalarArray& fball);
+  // Raise hmax (and reach) for the listed particles whose fBall grew since set_hmax.
+  void grow_hmax(const ScalarArray& fball, const std::vector<uint32_t>& changed);
   int64_t ncells() const { return (int64_t)ncell[0] * ncell[1] * ncell[2]; }
   int64_t cell_index(int cx, int cy, int cz) const { return ((int64_t)cz * ncell[1] + cy) * ncell[0] + cx; }
   void coords_of(const double* x, int* c) const;

@@ -302,7 +302,7 @@ struct Solver {
 
 }  // namespace
 
-void mark_density_needs(Particles& p, CellList& cells) {
+void mark_density_needs(Particles& p, const CellList& cells) {
   const int64_t n = p.size(), nactive = (int64_t)p.active_list.size();
   // From whichever side is smaller: the active particles mark their neighbours,
   // or each inactive particle looks for an active one. The same set either way.
@@ -319,7 +319,6 @@ void mark_density_needs(Particles& p, CellList& cells) {
     for (int64_t c = 0; c < cells.ncells(); ++c) todo[c] = c;
   }
   const int64_t ntodo = (int64_t)todo.size();
-  cells.set_hmax(p.fball);  // reach: how far supports around each cell extend
   const double* fball = p.fball.data();
   std::vector<std::vector<uint32_t>> marked;  // per thread, from_active
 #pragma omp parallel if (n > PARALLEL_MIN)

@@ -29,8 +29,8 @@ DensityResult compute_density(Particles& p, NeighbourLists& nb, const CellList& 
 
 // Sets needs_density (and clears it elsewhere) for every particle within the
 // support of an active particle or holding one in its own: r^2 < max(H_i, H_j)^2,
-// the particles whose density the active ones' forces read. Calls cells.set_hmax.
-void mark_density_needs(Particles& p, CellList& cells);
+// the particles whose density the active ones' forces read. Needs cells.reach current.
+void mark_density_needs(Particles& p, const CellList& cells);
 
 // u, P, c and the Balsara factor of particle i from its predicted thermal variable.
 void update_thermo(Particles& p, const IdealGas& eos, int64_t i);

@@ -21,15 +21,18 @@ struct NeighbourScratch {
 template <typename Fn>
 inline void for_each_neighbour(const CellList& cells, const Vec3Array& pos, int64_t i, double radius,
                                NeighbourScratch& scratch, Fn&& fn) {
-  int c[3];
-  cells.coords_of(&pos(i, 0), c);
-  const double search = radius;
+  // From the cell i is listed in (its coordinates are that cell's image), whose
+  // particles, like every listed particle, may sit up to skin outside it.
+  const int64_t ci = cells.cell_of[i];
+  const int c[3] = {(int)(ci % cells.ncell[0]), (int)((ci / cells.ncell[0]) % cells.ncell[1]),
+                    (int)(ci / ((int64_t)cells.ncell[0] * cells.ncell[1]))};
+  const double search = radius + cells.skin, walk = radius + 2 * cells.skin;
   int key[6] = {c[0], c[1], c[2], 0, 0, 0};
-  for (int k = 0; k < cells.dim; ++k) key[3 + k] = (int)std::ceil(search / cells.width[k]);
+  for (int k = 0; k < cells.dim; ++k) key[3 + k] = (int)std::ceil(walk / cells.width[k]);
   bool same = scratch.owner == &cells;
   for (int k = 0; k < 6 && same; ++k) same = key[k] == scratch.key[k];
   if (!same) {
-    cells.cells_near(c, search, scratch.cells);
+    cells.cells_near(c, walk, scratch.cells);
     for (int k = 0; k < 6; ++k) scratch.key[k] = key[k];
     scratch.owner = &cells;
   }
@@ -44,7 +47,7 @@ inline void for_each_neighbour(const CellList& cells, const Vec3Array& pos, int6
       const double g = xi[k] < nc.lo[k] ? nc.lo[k] - xi[k] : (xi[k] > nc.hi[k] ? xi[k] - nc.hi[k] : 0.0);
       gap2 += g * g;
     }
-    if (gap2 >= r2max) continue;
+    if (gap2 >= search * search) continue;
     const int64_t end = cells.start[nc.cell + 1];
     for (int64_t s = cells.start[nc.cell]; s < end; ++s) {
       const int64_t j = cells.index[s];

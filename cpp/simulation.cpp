@@ -96,9 +96,22 @@ Simulation::Simulation(const Vec3Array& pos, const Vec3Array& vel, const ScalarA
 // Cells as wide as the density search around a typical support (1.1 x the median
 // fBall at the last sort, the first gather radius), so a cell's batch spans 27
 // cells; cells holding larger supports span more.
+// Positions are wrapped into the box here only: between builds particles drift
+// unwrapped, so each keeps the periodic image of the cell it is listed in.
 void Simulation::rebuild_cells() {
   PhaseTimer timer(phase_seconds_[PHASE_CELLS]);
+  const int64_t n = p_.size();
+#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
+  for (int64_t i = 0; i < n; ++i)
+    for (int k = 0; k < cfg_.dim; ++k) {
+      double& x = p_.pos(i, k);
+      x -= cfg_.box[k] * std::floor(x / cfg_.box[k] + 0.5);
+    }
   cells_.build(p_.pos, cfg_.dim, cfg_.box, cell_width_);
+  // Drift up to a quarter cell before the next build: searches walk a little
+  // further, and substeps with few active particles skip the build.
+  cells_.skin_max = 0.25 * cell_width_;
+  cells_.set_hmax(p_.fball);
 }
 
 void Simulation::sort_by_cell() {
@@ -165,6 +178,11 @@ void Simulation::density_pass(const char* when, bool cells_current) {
     res = sph::compute_density(p_, nb_, cells_, kernel_, cfg_, eos_);
   }
   nb_.gather_valid = (int64_t)p_.density_list.size() == p_.size();
+  {
+    PhaseTimer timer(phase_seconds_[PHASE_CELLS]);  // supports changed: the cells' reach follows
+    if (nb_.gather_valid) cells_.set_hmax(p_.fball);
+    else cells_.grow_hmax(p_.fball, p_.density_list);
+  }
   density_interactions += res.interactions;
   if (res.failed >= 0) fault(res.failed, res.failure);
   auto bad_rho = [&](int64_t i) { return !(p_.rho[i] > 0) || !std::isfinite(p_.rho[i]); };
@@ -249,25 +267,28 @@ void Simulation::force_pass(const char* when) {
   if (i >= 0) fault(i, "energy derivative is not finite");
 }
 
-void Simulation::wrap_and_check_drift(double dt) {
+void Simulation::drift_and_check(double dt) {
   const int64_t n = p_.size();
   int64_t bad = -1;
   int bad_axis = 0;
-#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
+  double vmax2 = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : vmax2) if (n > PARALLEL_MIN)
   for (int64_t i = 0; i < n; ++i) {
+    double v2 = 0.0;
     for (int k = 0; k < cfg_.dim; ++k) {
       const double dx = p_.vel(i, k) * dt;
       if (!(std::fabs(dx) <= 0.5 * cfg_.box[k])) {
 #pragma omp critical
         if (bad < 0 || i < bad) { bad = i; bad_axis = k; }
       }
-      double x = p_.pos(i, k) + dx;
-      x -= cfg_.box[k] * std::floor(x / cfg_.box[k] + 0.5);
-      p_.pos(i, k) = x;
+      p_.pos(i, k) += dx;
       p_.vpred(i, k) += p_.acc(i, k) * dt;
+      v2 += p_.vel(i, k) * p_.vel(i, k);
     }
+    vmax2 = std::max(vmax2, v2);
     p_.entpred[i] += p_.dent[i] * dt;
   }
+  cells_.skin += std::sqrt(vmax2) * dt;  // no particle moved further from its cell
   if (bad >= 0) {
     const double dx = p_.vel(bad, bad_axis) * dt;
     fault(bad, std::string("moved ") + fmt(dx) + " along " + AXIS[bad_axis] + " in one substep of " + fmt(dt) +
@@ -336,7 +357,7 @@ StepStats Simulation::step(double dDelta) {
       st.dt_max = std::max(st.dt_max, ticks_to_time(longest));
     }
     phase_ = "drift";
-    wrap_and_check_drift(delta);
+    drift_and_check(delta);
     time_ = saved_time_ + ticks_to_time(Tn);
     // Who ends a step now, and whose density they need.
     int64_t nactive = 0;
@@ -349,11 +370,11 @@ StepStats Simulation::step(double dDelta) {
     if (nactive == n) {
       p_.set_all_need_density();
     } else {
-      rebuild_cells();
+      if (cells_.skin > cells_.skin_max) rebuild_cells();  // else the cells of an earlier substep serve
       PhaseTimer timer(phase_seconds_[PHASE_MARKING]);
       mark_density_needs(p_, cells_);
     }
-    density_pass("density", nactive != n);  // a partial substep built the cells to mark neighbours
+    density_pass("density", nactive != n);  // a full substep rebuilds the cells
     force_pass("forces");
     // Closing kicks and new rungs of the active particles.
     const bool base_end = (Tn == Tend);

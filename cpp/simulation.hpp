@@ -71,7 +71,7 @@ class Simulation {
   void rebuild_cells();
   void density_pass(const char* when, bool cells_current = false);
   void force_pass(const char* when);
-  void wrap_and_check_drift(double dt);
+  void drift_and_check(double dt);
   void restore_and_throw(const std::string& msg);
   void sort_by_cell();
   [[noreturn]] void fault(int64_t i, const std::string& what);
