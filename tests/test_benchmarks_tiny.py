@@ -147,3 +147,18 @@ def test_markdown_has_a_row_per_case(measured):
 def test_peers_skip_names_the_reason_when_pysph_is_missing(tmp_path):
     status = peers.pysph_status(python=str(tmp_path / "no-venv" / "bin" / "python"))
     assert status["available"] is False and "no-venv" in status["reason"]
+
+
+def test_sedov_thesis_benchmark_reports_time_memory_and_energy():
+    """The 128^3 thesis blast's timer at 8^3: every figure it writes, the extrapolation labelled."""
+    import sedov_thesis
+    out = sedov_thesis.run(8, 3, 1, progress=None)
+    assert out["n"] == 512 and out["steps"] == 3 and len(out["per_step"]) == 3
+    assert out["particle_updates"] == sum(r["particle_updates"] for r in out["per_step"]) >= 3 * 512
+    assert out["us_per_update"] == pytest.approx(1e6 * out["wall_seconds"] / out["particle_updates"])
+    assert out["extrapolated_300_step_seconds"] == pytest.approx(out["wall_seconds"] * 100)
+    assert set(out["phase_seconds"]) == {"cells", "marking", "density", "forces", "integrate"}
+    assert out["engine_bytes_per_particle"] >= 0 and out["peak_rss_bytes"] > 0
+    # The blast holds its energy (kinetic + thermal) to well under a percent over three steps.
+    assert abs(out["energy_change"]) < 1e-2
+    assert out["t_end"] == pytest.approx(3 * out["dDelta"])

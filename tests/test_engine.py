@@ -204,15 +204,32 @@ def test_damping_is_exactly_exp_minus_damper_per_base_step():
 
 
 def test_same_result_on_one_and_two_threads():
-    pos, vel, mass, u = shear_and_pressure_flow(n=8)
-    results = []
+    # 14^3 = 2744 particles: above the engine's parallel threshold (2048), so two threads run.
+    pos, vel, mass, u = shear_and_pressure_flow(n=14)
+    results, records = [], []
     for threads in (1, 2):
         eng = Engine(pos, vel, mass, u, EngineConfig(n_smooth=32, threads=threads))
-        for _ in range(5):
-            eng.step(0.01)
+        records.append([eng.step(0.01) for _ in range(4)])
         results.append(eng.state())
     for name in ("pos", "vel", "rho", "u", "fball"):
-        assert np.max(np.abs(results[0][name] - results[1][name])) <= 1e-14 * max(1.0, np.abs(results[0][name]).max())
+        assert np.array_equal(results[0][name], results[1][name]), name
+    # Totals are summed in fixed chunks: the same bits on either thread count.
+    for a, b in zip(*records):
+        assert (a.kinetic, a.thermal, a.momentum) == (b.kinetic, b.thermal, b.momentum)
+        assert a.rung_histogram == b.rung_histogram and a.particle_updates == b.particle_updates
+
+
+def test_step_record_totals_and_phase_seconds():
+    pos, vel, mass, u = shear_and_pressure_flow(n=8)
+    eng = Engine(pos, vel, mass, u, EngineConfig(n_smooth=32))
+    rec = eng.step(0.01)
+    v, m = eng.get("vel"), np.broadcast_to(mass, (len(pos),))
+    assert rec.kinetic == pytest.approx(0.5 * np.sum(m * (v ** 2).sum(1)), rel=1e-12)
+    assert rec.thermal == pytest.approx(np.sum(m * eng.get("u")), rel=1e-12)
+    assert np.allclose(rec.momentum, (m[:, None] * v).sum(0), rtol=0, atol=1e-14)
+    assert set(rec.phase_seconds) == {"cells", "marking", "density", "forces", "integrate"}
+    assert all(t >= 0 for t in rec.phase_seconds.values())
+    assert sum(rec.phase_seconds.values()) <= rec.wall_seconds
 
 
 def test_runaway_particle_stops_the_run_and_keeps_last_good_state():
