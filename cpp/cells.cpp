@@ -6,6 +6,21 @@
 
 namespace sph {
 
+namespace {
+
+// The bits of v spread to every third position (v < 2^21).
+uint64_t spread3(uint64_t v) {
+  uint64_t x = v & 0x1fffff;
+  x = (x | x << 32) & 0x1f00000000ffffULL;
+  x = (x | x << 16) & 0x1f0000ff0000ffULL;
+  x = (x | x << 8) & 0x100f00f00f00f00fULL;
+  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+  x = (x | x << 2) & 0x1249249249249249ULL;
+  return x;
+}
+
+}  // namespace
+
 void CellList::coords_of(const double* x, int* c) const {
   for (int k = 0; k < 3; ++k) {
     if (k >= dim) { c[k] = 0; continue; }
@@ -33,6 +48,18 @@ void CellList::build(const Vec3Array& pos, int dim_, const double* box_, double 
   skin = 0;
   const int64_t n = pos.rows();
   const int64_t nc = ncells();
+  if ((int64_t)morton.size() != nc || morton_shape[0] != ncell[0] || morton_shape[1] != ncell[1] ||
+      morton_shape[2] != ncell[2]) {
+    std::vector<std::pair<uint64_t, int64_t>> keyed(nc);
+    for (int64_t c = 0; c < nc; ++c) {
+      const uint64_t x = c % ncell[0], y = (c / ncell[0]) % ncell[1], z = c / ((int64_t)ncell[0] * ncell[1]);
+      keyed[c] = {spread3(x) | spread3(y) << 1 | spread3(z) << 2, c};
+    }
+    std::sort(keyed.begin(), keyed.end());
+    morton.resize(nc);
+    for (int64_t k = 0; k < nc; ++k) morton[k] = keyed[k].second;
+    for (int k = 0; k < 3; ++k) morton_shape[k] = ncell[k];
+  }
   cell_of.resize(n);
   start.assign(nc + 1, 0);
 #pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
@@ -48,13 +75,22 @@ void CellList::build(const Vec3Array& pos, int dim_, const double* box_, double 
   for (int64_t i = 0; i < n; ++i) index[fill[cell_of[i]]++] = i;
 }
 
+std::vector<int64_t> CellList::order() const {
+  std::vector<int64_t> perm;
+  perm.reserve(index.size());
+  for (int64_t c : morton) perm.insert(perm.end(), index.begin() + start[c], index.begin() + start[c + 1]);
+  return perm;
+}
+
 void CellList::renumber_sorted() {
-  const int64_t n = (int64_t)index.size();
-  std::vector<int64_t> sorted(n);
-  for (int64_t c = 0; c < ncells(); ++c)
-    for (int64_t s = start[c]; s < start[c + 1]; ++s) sorted[s] = c;
-  cell_of.swap(sorted);
-  for (int64_t i = 0; i < n; ++i) index[i] = i;
+  // Cell by cell in Morton order, the particles now hold consecutive slots.
+  int64_t slot = 0;
+  for (int64_t c : morton)
+    for (int64_t s = start[c]; s < start[c + 1]; ++s) {
+      index[s] = slot;
+      cell_of[slot] = c;
+      ++slot;
+    }
 }
 
 void CellList::set_hmax(const ScalarArray& fball) {

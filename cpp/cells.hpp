@@ -29,8 +29,15 @@ struct CellList {
 
   // Build for particles at pos with cells no narrower than min_width.
   void build(const Vec3Array& pos, int dim, const double* box, double min_width);
-  // The same cells after the particles were reordered by `index` (Particles::permute):
-  // particle i is now slot i, so no positions need binning again.
+  // The cells in Morton (Z-curve) order: neighbouring cells are mostly close in
+  // this order along every axis, not only along x, so walking cells (and storing
+  // particles) in it keeps a pass's working set in cache.
+  std::vector<int64_t> morton;
+  int morton_shape[3] = {0, 0, 0};  // the grid morton was made for
+  // The particles in Morton order of their cells (a permutation for Particles::permute).
+  std::vector<int64_t> order() const;
+  // The same cells after the particles were reordered by order(): no positions
+  // need binning again.
   void renumber_sorted();
   // Record each cell's largest support radius, and from it how far the supports
   // around each cell reach (for mark_density_needs), allowing for skin_max; call after build.
@@ -52,7 +59,6 @@ struct CellList {
   // The unique cells within `radius` of cell c.
   void cells_near(const int* c, double radius, std::vector<Near>& out) const;
   // The ordering of particles by cell (for memory locality).
-  std::vector<int64_t> order() const { return index; }
 };
 
 // Minimum-image separation along each periodic axis (positions inside the box).

@@ -41,17 +41,14 @@ constexpr int LANES = 8;
 
 // The cells holding a particle of `list`, each once, increasing (all of them
 // when the list is every particle).
+// when the list is every particle), in Morton order.
 std::vector<int64_t> cells_of(const std::vector<uint32_t>& list, const CellList& cells) {
+  if ((int64_t)list.size() == (int64_t)cells.cell_of.size()) return cells.morton;
+  std::vector<uint8_t> seen(cells.ncells(), 0);
+  for (uint32_t i : list) seen[cells.cell_of[i]] = 1;
   std::vector<int64_t> out;
-  if ((int64_t)list.size() == (int64_t)cells.cell_of.size()) {
-    out.resize(cells.ncells());
-    for (int64_t c = 0; c < cells.ncells(); ++c) out[c] = c;
-    return out;
-  }
-  out.reserve(list.size());
-  for (uint32_t i : list) out.push_back(cells.cell_of[i]);
-  std::sort(out.begin(), out.end());
-  out.erase(std::unique(out.begin(), out.end()), out.end());
+  for (int64_t c : cells.morton)
+    if (seen[c]) out.push_back(c);
   return out;
 }
 
@@ -314,10 +311,7 @@ void mark_density_needs(Particles& p, const CellList& cells) {
   }
   // The cells to search from: those of the active particles, or every cell.
   std::vector<int64_t> todo = from_active ? cells_of(p.active_list, cells) : std::vector<int64_t>();
-  if (!from_active) {
-    todo.resize(cells.ncells());
-    for (int64_t c = 0; c < cells.ncells(); ++c) todo[c] = c;
-  }
+  if (!from_active) todo = cells.morton;
   const int64_t ntodo = (int64_t)todo.size();
   const double* fball = p.fball.data();
   std::vector<std::vector<uint32_t>> marked;  // per thread, from_active

@@ -122,8 +122,9 @@ void Simulation::sort_by_cell() {
   cell_width_ = 1.1 * *mid;
   rebuild_cells();
   PhaseTimer timer(phase_seconds_[PHASE_CELLS]);
-  p_.permute(cells_.index);
-  nb_.permute(cells_.index);
+  const std::vector<int64_t> perm = cells_.order();
+  p_.permute(perm);
+  nb_.permute(perm);
   cells_.renumber_sorted();
 }
 
