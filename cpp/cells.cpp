@@ -46,6 +46,7 @@ void CellList::build(const Vec3Array& pos, int dim_, const double* box_, double 
     width[k] = box[k] / ncell[k];
   }
   skin = 0;
+  reach_valid = false;
   const int64_t n = pos.rows();
   const int64_t nc = ncells();
   if ((int64_t)morton.size() != nc || morton_shape[0] != ncell[0] || morton_shape[1] != ncell[1] ||
@@ -94,6 +95,7 @@ void CellList::renumber_sorted() {
 }
 
 void CellList::set_hmax(const ScalarArray& fball) {
+  reach_valid = true;
   const int64_t nc = ncells();
   hmax.assign(nc, 0.0);
   for (int64_t i = 0; i < (int64_t)cell_of.size(); ++i) hmax[cell_of[i]] = std::max(hmax[cell_of[i]], fball[i]);
@@ -149,6 +151,7 @@ void CellList::set_hmax(const ScalarArray& fball) {
 }
 
 void CellList::grow_hmax(const ScalarArray& fball, const std::vector<uint32_t>& changed) {
+  if (!reach_valid) return;
   std::vector<Near> near;
   for (uint32_t i : changed) {
     const int64_t c = cell_of[i];

@@ -26,6 +26,7 @@ struct CellList {
   // from the cell it is listed in; searches widen their cell walks by it, never
   // their distance tests. skin_max is the most it may grow before a rebuild.
   double skin = 0, skin_max = 0;
+  bool reach_valid = false;  // hmax and reach describe the current supports (set_hmax, grow_hmax)
 
   // Build for particles at pos with cells no narrower than min_width.
   void build(const Vec3Array& pos, int dim, const double* box, double min_width);

@@ -111,7 +111,6 @@ void Simulation::rebuild_cells() {
   // Drift up to a quarter cell before the next build: searches walk a little
   // further, and substeps with few active particles skip the build.
   cells_.skin_max = 0.25 * cell_width_;
-  cells_.set_hmax(p_.fball);
 }
 
 void Simulation::sort_by_cell() {
@@ -180,9 +179,11 @@ void Simulation::density_pass(const char* when, bool cells_current) {
   }
   nb_.gather_valid = (int64_t)p_.density_list.size() == p_.size();
   {
-    PhaseTimer timer(phase_seconds_[PHASE_CELLS]);  // supports changed: the cells' reach follows
-    if (nb_.gather_valid) cells_.set_hmax(p_.fball);
-    else cells_.grow_hmax(p_.fball, p_.density_list);
+    // Supports changed: the cells' reach follows them in place for a few, or is
+    // recomputed when next needed for many.
+    PhaseTimer timer(phase_seconds_[PHASE_CELLS]);
+    if (8 * p_.density_list.size() < (size_t)p_.size()) cells_.grow_hmax(p_.fball, p_.density_list);
+    else cells_.reach_valid = false;
   }
   density_interactions += res.interactions;
   if (res.failed >= 0) fault(res.failed, res.failure);
@@ -372,6 +373,10 @@ StepStats Simulation::step(double dDelta) {
       p_.set_all_need_density();
     } else {
       if (cells_.skin > cells_.skin_max) rebuild_cells();  // else the cells of an earlier substep serve
+      if (!cells_.reach_valid) {
+        PhaseTimer timer(phase_seconds_[PHASE_CELLS]);
+        cells_.set_hmax(p_.fball);
+      }
       PhaseTimer timer(phase_seconds_[PHASE_MARKING]);
       mark_density_needs(p_, cells_);
     }
