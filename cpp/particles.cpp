@@ -85,11 +85,14 @@ void NeighbourLists::permute(const std::vector<int64_t>& perm) {
   std::vector<uint32_t> new_index(perm.size());
   for (size_t k = 0; k < perm.size(); ++k) new_index[perm[k]] = (uint32_t)k;
   // Moved, not copied: each list keeps its buffer.
-  std::vector<std::vector<uint32_t>> moved(perm.size());
-  for (size_t i = 0; i < perm.size(); ++i) moved[i] = std::move(gather[perm[i]]);
+  const int64_t n = (int64_t)perm.size();
+  std::vector<std::vector<uint32_t>> moved(n);
+#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
+  for (int64_t i = 0; i < n; ++i) {
+    moved[i] = std::move(gather[perm[i]]);
+    for (uint32_t& j : moved[i]) j = new_index[j];
+  }
   gather.swap(moved);
-  for (auto& list : gather)
-    for (uint32_t& j : list) j = new_index[j];
   scatter.clear();
   scatter_start.assign(1, 0);
 }
