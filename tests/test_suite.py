@@ -165,3 +165,18 @@ def test_full_smoke_suite_passes_in_ninety_seconds(tmp_path):
     cases = json.loads((tmp_path / "out" / "summary.json").read_text())["cases"]
     verdicts = {r["case"]: r.get("compare_verdict") for r in cases if r["kind"] == "scene"}
     assert len(verdicts) == 6 and set(verdicts.values()) == {"pass"}, verdicts
+
+
+def test_builtin_name_wins_over_a_folder_of_that_name(tmp_path, monkeypatch):
+    """`sphtest suite smoke` where an earlier run left a folder called smoke."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "smoke").mkdir()
+    assert suite.resolve_suite_path("smoke").name == "smoke.toml"
+    assert suite.resolve_suite_path("smoke").is_file()
+    own = tmp_path / "mine.toml"
+    own.write_text("[suite]\nname = 'mine'\n")
+    assert suite.resolve_suite_path(str(own)) == own
+    with pytest.raises(suite.UserError, match="no such suite file"):
+        suite.resolve_suite_path("missing.toml")
+    with pytest.raises(suite.UserError, match="not a suite file or built-in suite"):
+        suite.resolve_suite_path("nonesuch")

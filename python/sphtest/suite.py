@@ -246,11 +246,14 @@ def builtin_suites() -> dict[str, str]:
 def resolve_suite_path(name_or_path: str) -> Path:
     """A suite file: an existing path, else a built-in suite's name."""
     path = Path(name_or_path)
-    if path.suffix == ".toml" or path.exists():
-        if not path.is_file():
-            raise UserError(f"{name_or_path}: no such suite file; expected a .toml file or a built-in suite name")
+    if path.is_file():
         return path
+    # A built-in name wins over a folder of that name (a results folder called "smoke").
     entry = resources.files("sphtest").joinpath("data", "suites", f"{name_or_path}.toml")
+    if path.suffix != ".toml" and path.name == name_or_path and entry.is_file():
+        return Path(str(entry))
+    if path.suffix == ".toml" or path.exists():
+        raise UserError(f"{name_or_path}: no such suite file; expected a .toml file or a built-in suite name")
     if not entry.is_file():
         raise UserError(f"{name_or_path}: not a suite file or built-in suite; expected one of "
                         f"{', '.join(builtin_suites())} or FILE.toml")
