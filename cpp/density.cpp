@@ -354,6 +354,13 @@ void mark_density_needs(Particles& p, const CellList& cells) {
           if (!(r2[h] < Hi2 || r2[h] < Hj * Hj)) continue;
           const uint32_t j = batch.j[k[h]];
           if (from_active) {
+            // Each particle listed once (or, when two threads race to it, twice: unique below).
+            uint8_t seen;
+#pragma omp atomic read
+            seen = p.needs_density[j];
+            if (seen) continue;
+#pragma omp atomic write
+            p.needs_density[j] = 1;
             mine.push_back(j);
           } else if (p.active[j]) {
             p.needs_density[i] = 1;  // only this thread writes i's flag
@@ -368,7 +375,6 @@ void mark_density_needs(Particles& p, const CellList& cells) {
     for (const auto& m : marked) p.density_list.insert(p.density_list.end(), m.begin(), m.end());
     std::sort(p.density_list.begin(), p.density_list.end());
     p.density_list.erase(std::unique(p.density_list.begin(), p.density_list.end()), p.density_list.end());
-    for (uint32_t j : p.density_list) p.needs_density[j] = 1;
   } else {
     for (int64_t i = 0; i < n; ++i)
       if (p.needs_density[i]) p.density_list.push_back((uint32_t)i);
