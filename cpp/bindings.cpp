@@ -100,7 +100,8 @@ PYBIND11_MODULE(_engine, m) {
       .def_readwrite("ball_size_limit", &Config::ball_size_limit)
       .def_readwrite("density_tol", &Config::density_tol)
       .def_readwrite("threads", &Config::threads)
-      .def_readwrite("simd", &Config::simd);
+      .def_readwrite("simd", &Config::simd)
+      .def_readwrite("cell_skin", &Config::cell_skin);
 
   py::class_<Simulation>(m, "Simulation")
       .def(py::init([](const Vec3Array& pos, const Vec3Array& vel, const ScalarArray& mass, const ScalarArray& u,

@@ -108,9 +108,9 @@ void Simulation::rebuild_cells() {
       x -= cfg_.box[k] * std::floor(x / cfg_.box[k] + 0.5);
     }
   cells_.build(p_.pos, cfg_.dim, cfg_.box, cell_width_);
-  // Drift up to a quarter cell before the next build: searches walk a little
-  // further, and substeps with few active particles skip the build.
-  cells_.skin_max = 0.25 * cell_width_;
+  // Drift up to a quarter cell (by default) before the next build: searches walk
+  // a little further, and substeps with few active particles skip the build.
+  cells_.skin_max = cfg_.cell_skin * cell_width_;
 }
 
 void Simulation::sort_by_cell() {
@@ -372,7 +372,7 @@ StepStats Simulation::step(double dDelta) {
     if (nactive == n) {
       p_.set_all_need_density();
     } else {
-      if (cells_.skin > cells_.skin_max) rebuild_cells();  // else the cells of an earlier substep serve
+      if (cells_.skin > cells_.skin_max || cfg_.cell_skin <= 0) rebuild_cells();  // else an earlier substep's cells serve
       if (!cells_.reach_valid) {
         PhaseTimer timer(phase_seconds_[PHASE_CELLS]);
         cells_.set_hmax(p_.fball);

@@ -156,3 +156,25 @@ def test_vector_and_scalar_kernels_agree_over_steps(kernel):
     for name in ("pos", "vel", "rho", "fball", "u"):
         x, y = a.get(name), b.get(name)
         assert np.max(np.abs(x - y)) <= 1e-11 * np.max(np.abs(x)), name
+
+
+def test_cells_kept_across_substeps_give_the_rebuilt_result():
+    """Substeps that keep an earlier substep's cell list (particles drifting within the
+    skin, searches widened by it) find the same neighbours as rebuilding every substep:
+    the runs agree to round-off through block steps with a hot spot."""
+    cfg = EngineConfig(dim=3, box=(1.0, 0.5, 0.5), kernel=0, n_smooth=32.0, alpha=1.0, beta=2.0)
+    pos, vel, mass, u = random_gas(5, 3, 3000, cfg.box)
+    vel *= 5.0  # fast enough to cross cells within a base step
+    u[np.argsort((pos ** 2).sum(1))[:10]] *= 300.0
+    runs = []
+    for skin in (1.0, 0.0):  # a whole cell of drift (not the default quarter): every margin matters
+        eng = Engine(pos, vel, mass, u, EngineConfig(**{**cfg.__dict__, "cell_skin": skin}))
+        recs = [eng.step(0.01) for _ in range(4)]
+        runs.append((eng, recs))
+    (a, ra), (b, rb) = runs
+    assert max(r.substeps for r in ra) >= 4  # partial substeps happened
+    assert [r.rung_histogram for r in ra] == [r.rung_histogram for r in rb]
+    assert [r.particle_updates for r in ra] == [r.particle_updates for r in rb]
+    for name in ("pos", "vel", "rho", "fball", "u"):
+        x, y = a.get(name), b.get(name)
+        assert np.max(np.abs(x - y)) <= 1e-11 * np.max(np.abs(x)), name
