@@ -140,10 +140,12 @@ def evaluate_goals(rows, peers=None) -> list:
     if 16 in costs and len(costs) > 1:
         flat = max(costs.values()) / min(costs.values()) - 1.0
     span = "16^3 to 64^3" if 64 in costs else "16^3 to 32^3 only (--quick)"
+    # 16^3 (4096 particles) runs from cache: the larger pair alone shows the scaling itself.
+    large = (f"; 32^3 to 64^3: {costs[64] / costs[32] - 1.0:+.0%}" if 32 in costs and 64 in costs else "")
     out.append({"goal": f"O(N): lattice nSmooth 32, 1 thread, us/update {span}: (max/min - 1)",
                 "target": f"<= {GOALS['on_flatness']:.0%}", "measured": flat,
                 "met": None if flat is None else flat <= GOALS["on_flatness"],
-                "reference": ", ".join(f"{k}^3: {v:.2f} us" for k, v in costs.items())})
+                "reference": ", ".join(f"{k}^3: {v:.2f} us" for k, v in costs.items()) + large})
     return out
 
 

@@ -133,6 +133,7 @@ def test_goals_compute_speedup_flatness_and_verdicts():
     assert vs_pysph["measured"] == 12.0 and vs_pysph["met"] is False
     assert one_d["measured"] == 1.0 and one_d["met"] is False
     assert flat["measured"] == pytest.approx(0.4) and flat["met"] is False
+    assert "32^3 to 64^3: +17%" in flat["reference"]  # 7.0 / 6.0 - 1
 
 
 def test_markdown_has_a_row_per_case(measured):
