@@ -43,8 +43,8 @@ struct CellBatch {
     radius = radius_;
     skin = cells.skin;
     const double walk = radius + 2 * skin, keep = radius + skin;
-    const int cc[3] = {(int)(c % cells.ncell[0]), (int)((c / cells.ncell[0]) % cells.ncell[1]),
-                       (int)(c / ((int64_t)cells.ncell[0] * cells.ncell[1]))};
+    int cc[3];
+    cells.cell_coords(c, cc);
     cells.cells_near(cc, walk, near);
     double clo[3], chi[3];
     for (int k = 0; k < 3; ++k) {

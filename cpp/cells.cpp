@@ -53,8 +53,9 @@ void CellList::build(const Vec3Array& pos, int dim_, const double* box_, double 
       morton_shape[2] != ncell[2]) {
     std::vector<std::pair<uint64_t, int64_t>> keyed(nc);
     for (int64_t c = 0; c < nc; ++c) {
-      const uint64_t x = c % ncell[0], y = (c / ncell[0]) % ncell[1], z = c / ((int64_t)ncell[0] * ncell[1]);
-      keyed[c] = {spread3(x) | spread3(y) << 1 | spread3(z) << 2, c};
+      int cc[3];
+      cell_coords(c, cc);
+      keyed[c] = {spread3(cc[0]) | spread3(cc[1]) << 1 | spread3(cc[2]) << 2, c};
     }
     std::sort(keyed.begin(), keyed.end());
     morton.resize(nc);
@@ -143,11 +144,14 @@ void CellList::set_hmax(const ScalarArray& fball) {
   reach.resize(nc);
   for (int64_t c = 0; c < nc; ++c) reach[c] = std::max(level[0][c], level[1][c]);
   std::vector<Near> near;
-  for (int64_t c : far) {
-    const int cc[3] = {(int)(c % ncell[0]), (int)((c / ncell[0]) % ncell[1]), (int)(c / ((int64_t)ncell[0] * ncell[1]))};
-    cells_near(cc, hmax[c] + margin, near);
-    for (const Near& nb : near) reach[nb.cell] = std::max(reach[nb.cell], hmax[c]);
-  }
+  for (int64_t c : far) spread_reach(c, near);
+}
+
+void CellList::spread_reach(int64_t c, std::vector<Near>& near) {
+  int cc[3];
+  cell_coords(c, cc);
+  cells_near(cc, hmax[c] + 2 * skin_max, near);
+  for (const Near& nb : near) reach[nb.cell] = std::max(reach[nb.cell], hmax[c]);
 }
 
 void CellList::grow_hmax(const ScalarArray& fball, const std::vector<uint32_t>& changed) {
@@ -157,9 +161,7 @@ void CellList::grow_hmax(const ScalarArray& fball, const std::vector<uint32_t>& 
     const int64_t c = cell_of[i];
     if (fball[i] <= hmax[c]) continue;
     hmax[c] = fball[i];
-    const int cc[3] = {(int)(c % ncell[0]), (int)((c / ncell[0]) % ncell[1]), (int)(c / ((int64_t)ncell[0] * ncell[1]))};
-    cells_near(cc, hmax[c] + 2 * skin_max, near);
-    for (const Near& nb : near) reach[nb.cell] = std::max(reach[nb.cell], hmax[c]);
+    spread_reach(c, near);
   }
 }
 

@@ -45,8 +45,15 @@ struct CellList {
   void set_hmax(const ScalarArray& fball);
   // Raise hmax (and reach) for the listed particles whose fBall grew since set_hmax.
   void grow_hmax(const ScalarArray& fball, const std::vector<uint32_t>& changed);
+
   int64_t ncells() const { return (int64_t)ncell[0] * ncell[1] * ncell[2]; }
   int64_t cell_index(int cx, int cy, int cz) const { return ((int64_t)cz * ncell[1] + cy) * ncell[0] + cx; }
+  // The grid coordinates of cell c (the inverse of cell_index).
+  void cell_coords(int64_t c, int* cc) const {
+    cc[0] = (int)(c % ncell[0]);
+    cc[1] = (int)((c / ncell[0]) % ncell[1]);
+    cc[2] = (int)(c / ((int64_t)ncell[0] * ncell[1]));
+  }
   void coords_of(const double* x, int* c) const;
   // A cell to search and how to reach its particles: along an axis walked in
   // full (few cells) the image is found per pair; otherwise it is this cell's
@@ -59,6 +66,8 @@ struct CellList {
   };
   // The unique cells within `radius` of cell c.
   void cells_near(const int* c, double radius, std::vector<Near>& out) const;
+  // Raise reach to hmax[c] in every cell within hmax[c] + 2 skin_max of cell c.
+  void spread_reach(int64_t c, std::vector<Near>& scratch);
   // The ordering of particles by cell (for memory locality).
 };
 

@@ -2,10 +2,30 @@
 #pragma once
 #include <limits>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace sph {
 
 // Below this many particles a loop runs on one thread: forking costs more than it saves.
 constexpr long PARALLEL_MIN = 2048;
+
+// Threads of the enclosing parallel region and this thread's number (1 and 0 without OpenMP).
+inline int thread_count() {
+#ifdef _OPENMP
+  return omp_get_num_threads();
+#else
+  return 1;
+#endif
+}
+inline int thread_index() {
+#ifdef _OPENMP
+  return omp_get_thread_num();
+#else
+  return 0;
+#endif
+}
 
 struct Config {
   int dim = 3;                 // iSphDimension

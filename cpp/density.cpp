@@ -1,8 +1,5 @@
 #include "density.hpp"
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 #include <algorithm>
 #include <cmath>
@@ -317,11 +314,7 @@ void mark_density_needs(Particles& p, const CellList& cells) {
   std::vector<std::vector<uint32_t>> marked;  // per thread, from_active
 #pragma omp parallel if (n > PARALLEL_MIN)
   {
-#ifdef _OPENMP
-    const int nt = omp_get_num_threads(), tid = omp_get_thread_num();
-#else
-    const int nt = 1, tid = 0;
-#endif
+    const int nt = thread_count(), tid = thread_index();
 #pragma omp single
     marked.resize(nt);
     std::vector<uint32_t>& mine = marked[tid];

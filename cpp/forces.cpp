@@ -1,9 +1,5 @@
 #include "forces.hpp"
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -123,11 +119,7 @@ void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, Fo
   // sorted by (i, j) whatever the number of threads.
 #pragma omp parallel if (nlist > PARALLEL_MIN)
   {
-#ifdef _OPENMP
-    const int nt = omp_get_num_threads(), t = omp_get_thread_num();
-#else
-    const int nt = 1, t = 0;
-#endif
+    const int nt = thread_count(), t = thread_index();
 #pragma omp single
     {
       found.resize(std::max<size_t>(found.size(), nt));

@@ -23,9 +23,8 @@ inline void for_each_neighbour(const CellList& cells, const Vec3Array& pos, int6
                                NeighbourScratch& scratch, Fn&& fn) {
   // From the cell i is listed in (its coordinates are that cell's image), whose
   // particles, like every listed particle, may sit up to skin outside it.
-  const int64_t ci = cells.cell_of[i];
-  const int c[3] = {(int)(ci % cells.ncell[0]), (int)((ci / cells.ncell[0]) % cells.ncell[1]),
-                    (int)(ci / ((int64_t)cells.ncell[0] * cells.ncell[1]))};
+  int c[3];
+  cells.cell_coords(cells.cell_of[i], c);
   const double search = radius + cells.skin, walk = radius + 2 * cells.skin;
   int key[6] = {c[0], c[1], c[2], 0, 0, 0};
   for (int k = 0; k < cells.dim; ++k) key[3 + k] = (int)std::ceil(walk / cells.width[k]);
