@@ -29,15 +29,10 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-ROOT = HERE.parent
 if str(HERE) not in sys.path:
     sys.path.insert(0, str(HERE))
-try:  # an installed sphtest wins; else this checkout's (engine built in place)
-    import sphtest  # noqa: F401
-except ImportError:
-    sys.path.insert(0, str(ROOT / "python"))
 
-import engine_throughput as et  # noqa: E402
+import engine_throughput as et  # noqa: E402  (its scenes import finds sphtest: installed, else this checkout)
 import scenes  # noqa: E402
 from sphtest import tipsy  # noqa: E402
 from sphtest.units import Units  # noqa: E402
