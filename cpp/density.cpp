@@ -36,6 +36,17 @@ namespace {
 // Interleaved partial sums of the per-particle loops (vector width of AVX-512 doubles).
 constexpr int LANES = 8;
 
+// The largest value(i) over the particles listed in cell c with keep(i) (0 if none).
+template <typename Keep, typename Value>
+double cell_max(const CellList& cells, int64_t c, Keep keep, Value value) {
+  double m = 0.0;
+  for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
+    const int64_t i = cells.index[q];
+    if (keep(i)) m = std::max(m, value(i));
+  }
+  return m;
+}
+
 // The cells holding a particle of `list`, each once, increasing (all of them
 // when the list is every particle).
 // when the list is every particle), in Morton order.
@@ -272,11 +283,8 @@ struct Solver {
       for (int64_t t = 0; t < ntodo; ++t) {
         const int64_t c = todo[t];
         // One batch for the cell: within the largest first search radius of its particles.
-        double R = 0.0;
-        for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
-          const int64_t i = cells.index[q];
-          if (p.needs_density[i]) R = std::max(R, std::min(1.1 * std::min(p.fball[i], H_cap), H_cap));
-        }
+        const double R = cell_max(cells, c, [&](int64_t i) { return p.needs_density[i] != 0; },
+                                  [&](int64_t i) { return std::min(1.1 * std::min(p.fball[i], H_cap), H_cap); });
         if (R == 0.0) continue;
         s.batch.build(cells, p.pos, c, R);
         for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
@@ -325,11 +333,8 @@ void mark_density_needs(Particles& p, const CellList& cells) {
     for (int64_t t = 0; t < ntodo; ++t) {
       const int64_t c = todo[t];
       // The particles of this cell that search: active ones (from_active) or inactive ones.
-      double Hmax = 0.0;
-      for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
-        const int64_t i = cells.index[q];
-        if ((bool)p.active[i] == from_active) Hmax = std::max(Hmax, fball[i]);
-      }
+      const double Hmax = cell_max(cells, c, [&](int64_t i) { return (bool)p.active[i] == from_active; },
+                                   [&](int64_t i) { return fball[i]; });
       if (Hmax == 0.0) continue;
       // Pairs with r < H_i or r < H_j: no H_j around this cell exceeds its reach.
       const double reach = cells.reach[c];
