@@ -24,8 +24,7 @@ struct CellBatch {
     double lo[3], hi[3];
   };
   std::vector<Segment> segments;
-  bool per_pair[3] = {false, false, false};  // axes walked in full: minimum image per pair
-  bool any_per_pair = false;
+  std::vector<int32_t> in_reach;             // the segments select() looks at (focus())
   double radius = 0;                         // every particle within this of the cell's members is here
   double skin = 0;                           // the cell list's skin when built
   std::vector<uint32_t> j;                   // particle index
@@ -40,34 +39,37 @@ struct CellBatch {
   // cells within radius + 2 skin are walked and particles kept within radius + skin.
   void build(const CellList& cells, const Vec3Array& pos, int64_t c, double radius_,
              const double* fball = nullptr) {
+    int cc[3];
+    cells.cell_coords(c, cc);
+    build(cells, pos, cc, cc, radius_, fball);
+  }
+
+  // The same for the particles of a block of cells lo..hi (grid coordinates,
+  // inclusive): one batch serves every cell of the block, so its copying is
+  // shared by more particles, while each search still skips the segments (cells)
+  // out of its own reach.
+  void build(const CellList& cells, const Vec3Array& pos, const int* lo, const int* hi, double radius_,
+             const double* fball = nullptr) {
     radius = radius_;
     skin = cells.skin;
     const double walk = radius + 2 * skin, keep = radius + skin;
-    int cc[3];
-    cells.cell_coords(c, cc);
-    cells.cells_near(cc, walk, near);
+    cells.cells_near(lo, hi, walk, near);
     double clo[3], chi[3];
     for (int k = 0; k < 3; ++k) {
-      clo[k] = -0.5 * cells.box[k] + cc[k] * cells.width[k];
-      chi[k] = clo[k] + cells.width[k];
+      clo[k] = -0.5 * cells.box[k] + lo[k] * cells.width[k];
+      chi[k] = -0.5 * cells.box[k] + (hi[k] + 1) * cells.width[k];
     }
     // A hair beyond: rounding in the shifted coordinates must not drop a pair.
     const double keep2 = keep * keep * (1.0 + 1e-12);
     segments.clear();
-    any_per_pair = false;
-    for (int k = 0; k < 3; ++k) {
-      per_pair[k] = !near.empty() && near[0].per_pair[k];
-      any_per_pair = any_per_pair || per_pair[k];
-    }
     int64_t room = 0;
     for (const CellList::Near& nc : near) room += cells.start[nc.cell + 1] - cells.start[nc.cell];
     j.resize(room); x.resize(room); y.resize(room); z.resize(room);
     if (fball) h.resize(room);
     int64_t n = 0;
     for (const CellList::Near& nc : near) {
-      double gap2 = 0.0, far2 = 0.0;  // distances of the near cell's nearest and farthest points to this cell's box
+      double gap2 = 0.0, far2 = 0.0;  // distances of the near cell's nearest and farthest points to the block's box
       for (int k = 0; k < cells.dim; ++k) {
-        if (nc.per_pair[k]) continue;
         const double g = std::max({0.0, nc.lo[k] - chi[k], clo[k] - nc.hi[k]});
         const double f = std::max({0.0, clo[k] - nc.lo[k], nc.hi[k] - chi[k]});
         gap2 += g * g;
@@ -79,10 +81,10 @@ struct CellBatch {
       Segment s;
       s.begin = n;
       // A near cell only partly in reach (the corners of a 3x3x3 block, the outer
-      // layer of 5x5x5) keeps only its particles within reach of this cell's box.
+      // layer of 5x5x5) keeps only its particles within reach of the block's box.
       const bool whole = std::sqrt(far2) + skin < keep * (1.0 - 1e-12);
       bool test[3];
-      for (int k = 0; k < 3; ++k) test[k] = k < cells.dim && !nc.per_pair[k];
+      for (int k = 0; k < 3; ++k) test[k] = k < cells.dim;
       for (int64_t q = b; q < e; ++q) {
         const int64_t pj = cells.index[q];
         const double px = pos(pj, 0), py = pos(pj, 1), pz = pos(pj, 2);
@@ -108,35 +110,47 @@ struct CellBatch {
     }
     j.resize(n); x.resize(n); y.resize(n); z.resize(n);
     if (fball) h.resize(n);
+    in_reach.resize(segments.size());
+    for (size_t k = 0; k < segments.size(); ++k) in_reach[k] = (int32_t)k;
+  }
+
+  // Limit select() to the segments that can hold neighbours of cell c's
+  // particles (within radius + 2 skin of its box), so a search from a cell of a
+  // block does not test the segments on the block's far side one by one.
+  void focus(const CellList& cells, int64_t c) {
+    int cc[3];
+    cells.cell_coords(c, cc);
+    const double walk = radius + 2 * skin;
+    in_reach.clear();
+    for (size_t k = 0; k < segments.size(); ++k) {
+      const Segment& s = segments[k];
+      double gap2 = 0.0;
+      for (int a = 0; a < cells.dim; ++a) {
+        const double lo = -0.5 * cells.box[a] + cc[a] * cells.width[a], hi = lo + cells.width[a];
+        const double g = std::max({0.0, s.lo[a] - hi, lo - s.hi[a]});
+        gap2 += g * g;
+      }
+      if (gap2 < walk * walk) in_reach.push_back((int32_t)k);
+    }
   }
 
   // The batch entries k closer than R to point xi (R <= radius), in batch order,
   // with d = x_i - x_j (minimum image, computed as (x_i - x_j) - shift so that it
   // is bit for bit what separation() gives) and r2 = norm2(d). Returns their number.
   // simd = false takes the scalar loop where the vector one exists (tests compare them).
-  int64_t select(const double* xi, double R, const double* box, int dim, uint32_t* out_k, double* out_dx,
-                 double* out_dy, double* out_dz, double* out_r2, bool simd = true) const {
+  int64_t select(const double* xi, double R, int dim, uint32_t* out_k, double* out_dx, double* out_dy,
+                 double* out_dz, double* out_r2, bool simd = true) const {
     const double R2 = R * R, reach = R + skin;  // a segment's particles are within skin of its cell
     int64_t n = 0;
-    for (const Segment& s : segments) {
+    for (const int32_t sk : in_reach) {
+      const Segment& s = segments[sk];
       double gap2 = 0.0;
       for (int k = 0; k < dim; ++k) {
-        if (per_pair[k]) continue;
         const double g = xi[k] < s.lo[k] ? s.lo[k] - xi[k] : (xi[k] > s.hi[k] ? xi[k] - s.hi[k] : 0.0);
         gap2 += g * g;
       }
       if (gap2 >= reach * reach) continue;
-      if (!any_per_pair) {
-        n = select_shifted(xi, R2, s, n, out_k, out_dx, out_dy, out_dz, out_r2, simd);
-        continue;
-      }
-      for (int64_t k = s.begin; k < s.end; ++k) {
-        double d[3];
-        image(xi, k, s, box, d);
-        const double r2 = norm2(d);
-        out_k[n] = (uint32_t)k; out_dx[n] = d[0]; out_dy[n] = d[1]; out_dz[n] = d[2]; out_r2[n] = r2;
-        n += (r2 < R2);
-      }
+      n = select_shifted(xi, R2, s, n, out_k, out_dx, out_dy, out_dz, out_r2, simd);
     }
     return n;
   }
@@ -144,8 +158,7 @@ struct CellBatch {
  private:
   mutable std::vector<double> r2_all;  // scratch of select()
 
-  // The hits of one segment whose image is its fixed shift (no axis walked in
-  // full), appended at n; the output arrays have room for 8 more than the batch.
+  // The hits of one segment (the image at its shift), appended at n; the output arrays have room for 8 more than the batch.
   int64_t select_shifted(const double* xi, double R2, const Segment& s, int64_t n, uint32_t* out_k, double* out_dx,
                          double* out_dy, double* out_dz, double* out_r2, bool simd) const {
 #ifdef SPH_SELECT_AVX512
@@ -211,19 +224,6 @@ struct CellBatch {
     }
     return n;
   }
-
-  // d = x_i - x_k for batch entry k of segment s.
-  void image(const double* xi, int64_t k, const Segment& s, const double* box, double* d) const {
-    const double xk[3] = {x[k], y[k], z[k]};
-    for (int a = 0; a < 3; ++a) {
-      double v = xi[a] - xk[a];
-      if (!per_pair[a]) v -= s.shift[a];
-      else if (v > 0.5 * box[a]) v -= box[a];  // as separation() does
-      else if (v < -0.5 * box[a]) v += box[a];
-      d[a] = v;
-    }
-  }
-
 };
 
 }  // namespace sph

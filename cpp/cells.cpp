@@ -165,31 +165,26 @@ void CellList::grow_hmax(const ScalarArray& fball, const std::vector<uint32_t>& 
   }
 }
 
-void CellList::cells_near(const int* c, double radius, std::vector<Near>& out) const {
+void CellList::cells_near(const int* c_lo, const int* c_hi, double radius, std::vector<Near>& out) const {
   // Per axis: the wrapped cell index, the periodic shift and the shifted extent
   // of every cell in range; the cells are their combinations.
   struct Axis { int idx; double shift, lo; };
   thread_local std::vector<Axis> axes[3];
-  bool full[3];
   for (int k = 0; k < 3; ++k) {
     const int n = ncell[k];
     const int reach = k < dim ? (int)std::ceil(radius / width[k]) : 0;
-    full[k] = k < dim && 2 * reach + 1 >= n;
     axes[k].clear();
-    const int lo = (full[k] || k >= dim) ? 0 : c[k] - reach;
-    const int hi = (full[k] || k >= dim) ? n - 1 : c[k] + reach;
-    for (int v = lo; v <= hi; ++v) {
+    for (int v = c_lo[k] - reach; v <= c_hi[k] + reach; ++v) {
       int idx = v, wraps = 0;
       while (idx < 0) { idx += n; --wraps; }
       while (idx >= n) { idx -= n; ++wraps; }
-      // v = idx + wraps * n: the particles of cell idx seen from cell c sit wraps boxes away.
-      const double shift = full[k] ? 0.0 : wraps * box[k];
+      // v = idx + wraps * n: the particles of cell idx seen from the block sit wraps boxes away.
+      const double shift = wraps * box[k];
       axes[k].push_back({idx, shift, -0.5 * box[k] + idx * width[k] + shift});
     }
   }
   out.clear();
   Near nc;
-  for (int k = 0; k < 3; ++k) nc.per_pair[k] = full[k];
   for (const Axis& az : axes[2]) {
     for (const Axis& ay : axes[1]) {
       for (const Axis& ax : axes[0]) {

@@ -1,7 +1,9 @@
 // Periodic cell list over a rectangular box [-L/2, L/2)^d centred on the origin.
 // Cells are at least as wide as the largest search radius, so a search walks the
-// cells within ceil(radius / width) along each axis; an axis with few cells is
-// walked once over all its cells, so no pair is counted twice and no image missed.
+// cells within ceil(radius / width) along each axis, each at the periodic image
+// it is seen at. An axis of few cells is walked over as many images of its cells
+// as the radius spans: a search radius below half the box (every support is
+// capped there) meets at most one image of any particle, so no pair is found twice.
 #pragma once
 #include <cmath>
 #include <cstdint>
@@ -55,17 +57,18 @@ struct CellList {
     cc[2] = (int)(c / ((int64_t)ncell[0] * ncell[1]));
   }
   void coords_of(const double* x, int* c) const;
-  // A cell to search and how to reach its particles: along an axis walked in
-  // full (few cells) the image is found per pair; otherwise it is this cell's
-  // fixed periodic shift (a multiple of the box length).
+  // A cell to search and the periodic shift (a multiple of the box length per
+  // axis) of the image searched.
   struct Near {
     int64_t cell;
     double shift[3];
-    bool per_pair[3];
     double lo[3], hi[3];  // the cell's extent, shifted to the image searched
   };
-  // The unique cells within `radius` of cell c.
-  void cells_near(const int* c, double radius, std::vector<Near>& out) const;
+  // The cell images within `radius` of cell c (a cell of an axis of few cells can
+  // appear at two images).
+  void cells_near(const int* c, double radius, std::vector<Near>& out) const { cells_near(c, c, radius, out); }
+  // The cell images within `radius` of the block of cells lo..hi (grid coordinates, inclusive).
+  void cells_near(const int* lo, const int* hi, double radius, std::vector<Near>& out) const;
   // Raise reach to hmax[c] in every cell within hmax[c] + 2 skin_max of cell c.
   void spread_reach(int64_t c, std::vector<Near>& scratch);
   // The ordering of particles by cell (for memory locality).

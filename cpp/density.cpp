@@ -60,6 +60,35 @@ std::vector<int64_t> cells_of(const std::vector<uint32_t>& list, const CellList&
   return out;
 }
 
+// The cells of `todo` (in Morton order) cut into runs that share one aligned
+// 2x2x2 block of the grid (2 or 2x2 in 1D and 2D): such cells are consecutive in
+// Morton order. Each run's batch is built once for all its cells.
+struct Block {
+  int64_t begin, end;  // into todo
+  int lo[3], hi[3];    // the grid box of its cells
+};
+
+std::vector<Block> blocks_of(const std::vector<int64_t>& todo, const CellList& cells) {
+  std::vector<Block> out;
+  // Only along axes of many cells: a block two wide on an axis of few cells would
+  // make the batch walk that axis whole (the slow per-pair minimum image).
+  int side[3];
+  for (int k = 0; k < 3; ++k) side[k] = cells.ncell[k] >= 8 ? 2 : 1;
+  int key[3] = {-1, -1, -1};
+  for (int64_t t = 0; t < (int64_t)todo.size(); ++t) {
+    int cc[3];
+    cells.cell_coords(todo[t], cc);
+    if (out.empty() || cc[0] / side[0] != key[0] || cc[1] / side[1] != key[1] || cc[2] / side[2] != key[2]) {
+      for (int k = 0; k < 3; ++k) key[k] = cc[k] / side[k];
+      out.push_back({t, t, {cc[0], cc[1], cc[2]}, {cc[0], cc[1], cc[2]}});
+    }
+    Block& b = out.back();
+    b.end = t + 1;
+    for (int k = 0; k < 3; ++k) { b.lo[k] = std::min(b.lo[k], cc[k]); b.hi[k] = std::max(b.hi[k], cc[k]); }
+  }
+  return out;
+}
+
 double half_min_box(const Config& cfg) {
   double m = cfg.box[0];
   for (int k = 1; k < cfg.dim; ++k) m = std::min(m, cfg.box[k]);
@@ -100,7 +129,7 @@ struct Solver {
     const double* xi = &p.pos(i, 0);
     if (R <= s.batch.radius) {
       s.reserve(s.batch.size() + LANES);  // select writes up to 8 past its last hit; padding
-      s.n = s.batch.select(xi, R, cells.box, cfg.dim, s.k.data(), s.dx.data(), s.dy.data(), s.dz.data(),
+      s.n = s.batch.select(xi, R, cfg.dim, s.k.data(), s.dx.data(), s.dy.data(), s.dz.data(),
                            s.r2.data(), cfg.simd);
       for (int64_t c = 0; c < s.n; ++c) s.j[c] = s.batch.j[s.k[c]];
     } else {
@@ -224,8 +253,17 @@ struct Solver {
     std::vector<uint32_t>& list = nb.gather[i];
     list.clear();
     const double H2 = H * H;
-    for (int64_t c = 0; c < s.n; ++c)
-      if (s.r2[c] < H2) list.push_back(s.j[c]);
+    list.resize(s.n);
+    {
+      // Branch-free: whether r^2 < H^2 is unpredictable.
+      uint32_t* out = list.data();
+      int64_t m = 0;
+      for (int64_t c = 0; c < s.n; ++c) {
+        out[m] = s.j[c];
+        m += s.r2[c] < H2;
+      }
+      list.resize(m);
+    }
     {
       // w and dw are zero outside H (and on the padding), so every term there is 0.
       double l_rho[LANES] = {}, l_drho[LANES] = {}, l_dv[LANES] = {}, l_c0[LANES] = {}, l_c1[LANES] = {},
@@ -272,24 +310,31 @@ struct Solver {
   template <int KT>
   DensityResult run() const {
     const std::vector<int64_t> todo = cells_of(p.density_list, cells);
-    const int64_t ntodo = (int64_t)todo.size();
+    const std::vector<Block> blocks = blocks_of(todo, cells);
+    const int64_t nblocks = (int64_t)blocks.size();
     int64_t interactions = 0, failed = -1;
     int max_iter = 0;
     std::string failure;
 #pragma omp parallel reduction(+ : interactions) reduction(max : max_iter) if ((int64_t)p.density_list.size() > PARALLEL_MIN)
     {
       Scratch s;
-#pragma omp for schedule(dynamic, 4)
-      for (int64_t t = 0; t < ntodo; ++t) {
-        const int64_t c = todo[t];
-        // One batch for the cell: within the largest first search radius of its particles.
-        const double R = cell_max(cells, c, [&](int64_t i) { return p.needs_density[i] != 0; },
-                                  [&](int64_t i) { return std::min(1.1 * std::min(p.fball[i], H_cap), H_cap); });
+#pragma omp for schedule(dynamic, 1)
+      for (int64_t b = 0; b < nblocks; ++b) {
+        const Block& block = blocks[b];
+        // One batch for the block: within the largest first search radius of its particles.
+        double R = 0.0;
+        for (int64_t t = block.begin; t < block.end; ++t)
+          R = std::max(R, cell_max(cells, todo[t], [&](int64_t i) { return p.needs_density[i] != 0; },
+                                   [&](int64_t i) { return std::min(1.1 * std::min(p.fball[i], H_cap), H_cap); }));
         if (R == 0.0) continue;
-        s.batch.build(cells, p.pos, c, R);
-        for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
-          const int64_t i = cells.index[q];
-          if (p.needs_density[i]) solve<KT>(i, s, interactions, max_iter, failed, failure);
+        s.batch.build(cells, p.pos, block.lo, block.hi, R);
+        for (int64_t t = block.begin; t < block.end; ++t) {
+          const int64_t c = todo[t];
+          s.batch.focus(cells, c);
+          for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
+            const int64_t i = cells.index[q];
+            if (p.needs_density[i]) solve<KT>(i, s, interactions, max_iter, failed, failure);
+          }
         }
       }
     }
@@ -345,7 +390,7 @@ void mark_density_needs(Particles& p, const CellList& cells) {
         const int64_t i = cells.index[q];
         if ((bool)p.active[i] != from_active) continue;
         const double Hi = fball[i], Hi2 = Hi * Hi;
-        const int64_t hits = batch.select(&p.pos(i, 0), std::max(Hi, reach), cells.box, cells.dim, k.data(),
+        const int64_t hits = batch.select(&p.pos(i, 0), std::max(Hi, reach), cells.dim, k.data(),
                                           dx.data(), dy.data(), dz.data(), r2.data());
         for (int64_t h = 0; h < hits; ++h) {
           const double Hj = batch.h[k[h]];

@@ -37,12 +37,10 @@ inline void for_each_neighbour(const CellList& cells, const Vec3Array& pos, int6
   }
   const double r2max = radius * radius;
   const double* xi = &pos(i, 0);
-  const double* box = cells.box;
   for (const CellList::Near& nc : scratch.cells) {
-    // Skip cells whose nearest point is out of reach (axes searched per pair never skip).
+    // Skip cells whose nearest point is out of reach.
     double gap2 = 0.0;
     for (int k = 0; k < cells.dim; ++k) {
-      if (nc.per_pair[k]) continue;
       const double g = xi[k] < nc.lo[k] ? nc.lo[k] - xi[k] : (xi[k] > nc.hi[k] ? xi[k] - nc.hi[k] : 0.0);
       gap2 += g * g;
     }
@@ -52,13 +50,7 @@ inline void for_each_neighbour(const CellList& cells, const Vec3Array& pos, int6
       const int64_t j = cells.index[s];
       const double* xj = &pos(j, 0);
       double d[3];
-      for (int k = 0; k < 3; ++k) {
-        double dx = xi[k] - xj[k];
-        if (!nc.per_pair[k]) dx -= nc.shift[k];
-        else if (dx > 0.5 * box[k]) dx -= box[k];  // as separation() does
-        else if (dx < -0.5 * box[k]) dx += box[k];
-        d[k] = dx;
-      }
+      for (int k = 0; k < 3; ++k) d[k] = (xi[k] - xj[k]) - nc.shift[k];  // bit for bit what separation() gives
       const double r2 = norm2(d);
       if (r2 < r2max) fn(j, d, r2);
     }
