@@ -127,32 +127,42 @@ void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, Fo
     }
     std::vector<std::pair<uint32_t, uint32_t>>& mine = found[t];
     const int64_t lo = nlist * t / nt, hi = nlist * (t + 1) / nt;
+    const double* fball = p.fball.data();
+    const uint8_t* active = p.active.data();
+    size_t m = 0;
     for (int64_t q = lo; q < hi; ++q) {
       const uint32_t j = p.density_list[q];  // the particles whose lists are current
-      const double Hj = p.fball[j];
-      for (uint32_t i : nb.gather[j]) {
+      const double Hj = fball[j];
+      const double* xj = &p.pos(j, 0);
+      const std::vector<uint32_t>& list = nb.gather[j];
+      if (mine.size() < m + list.size()) mine.resize(2 * (m + list.size()));
+      // Every entry tested, the hits appended without a branch: whether H_j > H_i
+      // is a coin toss on a uniform lattice.
+      for (uint32_t i : list) {
         // r < H_j <= H_i: i sees j too (gather lists hold r^2 < H^2, the test below).
-        const double Hi = p.fball[i];
-        if (Hj <= Hi || !p.active[i]) continue;
+        const double Hi = fball[i];
         double d[3];
-        separation(&p.pos(i, 0), &p.pos(j, 0), cfg.box, cfg.dim, d);
-        if (norm2(d) >= Hi * Hi) mine.push_back({(uint32_t)nb.scatter_slot[i], j});  // j sees i, i does not see j
+        separation(&p.pos(i, 0), xj, cfg.box, cfg.dim, d);
+        const bool j_sees_only = (Hj > Hi) & (active[i] != 0) & (norm2(d) >= Hi * Hi);
+        mine[m] = {i, j};
+        m += j_sees_only;
       }
     }
+    mine.resize(m);
   }
   // CSR over the active particles' slots.
   nb.scatter_start.assign(nactive + 1, 0);
   int64_t total = 0;
   for (const auto& f : found) {
     total += (int64_t)f.size();
-    for (const auto& e : f) nb.scatter_start[e.first + 1]++;
+    for (const auto& e : f) nb.scatter_start[nb.scatter_slot[e.first] + 1]++;
   }
   for (int64_t k = 0; k < nactive; ++k) nb.scatter_start[k + 1] += nb.scatter_start[k];
   nb.scatter.resize(total);
   std::vector<int64_t>& fill = scratch.fill;
   fill.assign(nb.scatter_start.begin(), nb.scatter_start.end() - 1);
   for (const auto& f : found)
-    for (const auto& e : f) nb.scatter[fill[e.first]++] = e.second;
+    for (const auto& e : f) nb.scatter[fill[nb.scatter_slot[e.first]]++] = e.second;
 }
 
 ForceResult compute_forces(Particles& p, NeighbourLists& nb, const Kernel& K, const Config& cfg,

@@ -24,7 +24,7 @@ struct ForceResult {
 struct ForceScratch {
   std::vector<ForceRecord> records;
   std::vector<int> max_nb_rung;
-  std::vector<std::vector<std::pair<uint32_t, uint32_t>>> found;  // per-thread scatter pairs
+  std::vector<std::vector<std::pair<uint32_t, uint32_t>>> found;  // per-thread scatter pairs (i, j)
   std::vector<int64_t> fill;  // counting-sort cursor
 };
 
