@@ -271,27 +271,60 @@ void Simulation::force_pass(const char* when) {
   if (i >= 0) fault(i, "energy derivative is not finite");
 }
 
-void Simulation::drift_and_check(double dt) {
+// One pass over every particle per substep: the opening kicks of the steps that
+// start now (damping first, as pkdgrav3), the drift by dt to tick Tn, and the
+// active flags and list of the steps that end at Tn (in index order: each
+// thread's contiguous range, joined in thread order).
+void Simulation::open_and_drift(const std::vector<int64_t>& t_start, const std::vector<int64_t>& t_end,
+                                std::vector<uint8_t>& opening, int64_t Tn, double dt, double dDelta,
+                                double damp_rate, int64_t& shortest, int64_t& longest) {
   const int64_t n = p_.size();
+  auto ticks_to_time = [&](int64_t ticks) { return dDelta * std::ldexp((double)ticks, -TICK_BITS); };
   int64_t bad = -1;
   int bad_axis = 0;
   double vmax2 = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : vmax2) if (n > PARALLEL_MIN)
-  for (int64_t i = 0; i < n; ++i) {
-    double v2 = 0.0;
-    for (int k = 0; k < cfg_.dim; ++k) {
-      const double dx = p_.vel(i, k) * dt;
-      if (!(std::fabs(dx) <= 0.5 * cfg_.box[k])) {
-#pragma omp critical
-        if (bad < 0 || i < bad) { bad = i; bad_axis = k; }
+  int64_t first = shortest, last = longest;
+  std::vector<std::vector<uint32_t>> active_parts;
+#pragma omp parallel if (n > PARALLEL_MIN)
+  {
+#pragma omp single
+    active_parts.resize(thread_count());
+    std::vector<uint32_t>& mine = active_parts[thread_index()];
+#pragma omp for schedule(static) reduction(min : first) reduction(max : last, vmax2)
+    for (int64_t i = 0; i < n; ++i) {
+      if (opening[i]) {
+        opening[i] = 0;
+        first = std::min(first, t_end[i] - t_start[i]);
+        last = std::max(last, t_end[i] - t_start[i]);
+        const double half = 0.5 * ticks_to_time(t_end[i] - t_start[i]);
+        if (damp_rate > 0) p_.vel.row(i) *= std::exp(-damp_rate * half);
+        p_.vpred.row(i) = p_.vel.row(i);
+        p_.entpred[i] = p_.ent[i];
+        p_.vel.row(i) += p_.acc.row(i) * half;
+        p_.ent[i] += p_.dent[i] * half;
       }
-      p_.pos(i, k) += dx;
-      p_.vpred(i, k) += p_.acc(i, k) * dt;
-      v2 += p_.vel(i, k) * p_.vel(i, k);
+      double v2 = 0.0;
+      for (int k = 0; k < cfg_.dim; ++k) {
+        const double dx = p_.vel(i, k) * dt;
+        if (!(std::fabs(dx) <= 0.5 * cfg_.box[k])) {
+#pragma omp critical
+          if (bad < 0 || i < bad) { bad = i; bad_axis = k; }
+        }
+        p_.pos(i, k) += dx;
+        p_.vpred(i, k) += p_.acc(i, k) * dt;
+        v2 += p_.vel(i, k) * p_.vel(i, k);
+      }
+      vmax2 = std::max(vmax2, v2);
+      p_.entpred[i] += p_.dent[i] * dt;
+      const bool ends = t_end[i] == Tn;
+      p_.active[i] = ends;
+      if (ends) mine.push_back((uint32_t)i);
     }
-    vmax2 = std::max(vmax2, v2);
-    p_.entpred[i] += p_.dent[i] * dt;
   }
+  shortest = first;
+  longest = last;
+  p_.active_list.clear();
+  for (const auto& part : active_parts) p_.active_list.insert(p_.active_list.end(), part.begin(), part.end());
   cells_.skin += std::sqrt(vmax2) * dt;  // no particle moved further from its cell
   if (bad >= 0) {
     const double dx = p_.vel(bad, bad_axis) * dt;
@@ -338,39 +371,20 @@ StepStats Simulation::step(double dDelta) {
   auto ticks_to_time = [&](int64_t ticks) { return dDelta * std::ldexp((double)ticks, -TB); };
   int64_t T = 0;
   while (T < Tend) {
-    // Opening kicks of the particles whose step starts now (damping first, as pkdgrav3).
-    int64_t Tn = Tend, shortest = Tend, longest = 0;  // next sync; particle steps begun now
-#pragma omp parallel for schedule(static) reduction(min : Tn, shortest) reduction(max : longest) \
-    if (n > PARALLEL_MIN)
-    for (int64_t i = 0; i < n; ++i) {
-      Tn = std::min(Tn, t_end[i]);
-      if (!opening[i]) continue;
-      opening[i] = 0;
-      shortest = std::min(shortest, t_end[i] - t_start[i]);
-      longest = std::max(longest, t_end[i] - t_start[i]);
-      const double half = 0.5 * ticks_to_time(t_end[i] - t_start[i]);
-      if (damp_rate > 0) p_.vel.row(i) *= std::exp(-damp_rate * half);
-      p_.vpred.row(i) = p_.vel.row(i);
-      p_.entpred[i] = p_.ent[i];
-      p_.vel.row(i) += p_.acc.row(i) * half;
-      p_.ent[i] += p_.dent[i] * half;
-    }
+    int64_t Tn = Tend;  // the next sync: the earliest end of a particle's step
+#pragma omp parallel for schedule(static) reduction(min : Tn) if (n > PARALLEL_MIN)
+    for (int64_t i = 0; i < n; ++i) Tn = std::min(Tn, t_end[i]);
     const double delta = ticks_to_time(Tn - T);
+    phase_ = "drift";
+    int64_t shortest = Tend, longest = 0;  // of the particle steps begun now
+    open_and_drift(t_start, t_end, opening, Tn, delta, dDelta, damp_rate, shortest, longest);
     if (longest > 0) {
       st.dt_min = std::min(st.dt_min, ticks_to_time(shortest));
       st.dt_max = std::max(st.dt_max, ticks_to_time(longest));
     }
-    phase_ = "drift";
-    drift_and_check(delta);
     time_ = saved_time_ + ticks_to_time(Tn);
-    // Who ends a step now, and whose density they need.
-    int64_t nactive = 0;
-#pragma omp parallel for schedule(static) reduction(+ : nactive) if (n > PARALLEL_MIN)
-    for (int64_t i = 0; i < n; ++i) {
-      p_.active[i] = (t_end[i] == Tn);
-      nactive += p_.active[i];
-    }
-    p_.list_active();
+    // Whose density the active particles (those whose step ends now) need.
+    const int64_t nactive = (int64_t)p_.active_list.size();
     if (nactive == n) {
       p_.set_all_need_density();
     } else {

@@ -71,7 +71,9 @@ class Simulation {
   void rebuild_cells();
   void density_pass(const char* when, bool cells_current = false);
   void force_pass(const char* when);
-  void drift_and_check(double dt);
+  void open_and_drift(const std::vector<int64_t>& t_start, const std::vector<int64_t>& t_end,
+                      std::vector<uint8_t>& opening, int64_t Tn, double dt, double dDelta, double damp_rate,
+                      int64_t& shortest, int64_t& longest);
   void restore_and_throw(const std::string& msg);
   void sort_by_cell();
   [[noreturn]] void fault(int64_t i, const std::string& what);
