@@ -115,6 +115,19 @@ void Simulation::rebuild_cells() {
   cells_.skin_max = cfg_.cell_skin * cell_width_;
 }
 
+void Simulation::renumber_lists() {
+  if (list_perm_.empty()) return;
+  nb_.permute(list_perm_);
+  list_perm_.clear();
+}
+
+void Simulation::start_rungs(double dDelta) {
+  const int64_t n = p_.size();
+#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
+  for (int64_t i = 0; i < n; ++i) p_.rung[i] = rung_from_dt(criterion_dt(p_, i, cfg_), dDelta, cfg_);
+  if (cfg_.rung_limiter) limit_rungs(p_, nb_, cells_, cfg_);
+}
+
 void Simulation::sort_by_cell() {
   // The width follows the supports once a base step (a substep's rebuild keeps it).
   std::vector<double> h(p_.fball.data(), p_.fball.data() + p_.size());
@@ -125,7 +138,13 @@ void Simulation::sort_by_cell() {
   PhaseTimer timer(phase_seconds_[PHASE_CELLS]);
   const std::vector<int64_t> perm = cells_.order();
   p_.permute(perm);
-  nb_.permute(perm);
+  if (next_rung_ready_) {
+    const IntArray r = next_rung_;
+    for (int64_t i = 0; i < (int64_t)perm.size(); ++i) next_rung_[i] = r[perm[i]];
+  }
+  // The lists are renumbered only if read before the next density pass rewrites
+  // them (after set_u, or a step of another dDelta): a normal next step never does.
+  if (nb_.gather_valid) list_perm_ = perm;
   cells_.renumber_sorted();
 }
 
@@ -165,6 +184,8 @@ void Simulation::restore_and_throw(const std::string& msg) {
     // Same sizes, so every array is copied into its existing buffer: numpy views stay valid.
     p_ = saved_;
     time_ = saved_time_;
+    next_rung_ready_ = false;
+    list_perm_.clear();
     nb_.gather_valid = false;  // lists are not saved: the restored positions need new ones
     rebuild_cells();
   }
@@ -173,6 +194,7 @@ void Simulation::restore_and_throw(const std::string& msg) {
 
 void Simulation::density_pass(const char* when, bool cells_current) {
   phase_ = when;
+  list_perm_.clear();  // the lists it writes are in the current order; the rest are stale
   if (!cells_current) rebuild_cells();
   DensityResult res;
   {
@@ -199,6 +221,7 @@ void Simulation::density_pass(const char* when, bool cells_current) {
 }
 
 void Simulation::compute_density() {
+  next_rung_ready_ = false;  // lists (and, with the forces, the criteria) change
   p_.set_all_need_density();
   const bool first = !ent_ready_;
   const ScalarArray u_in = p_.u;  // the density pass overwrites u from the (not yet converted) ent
@@ -233,6 +256,7 @@ void Simulation::set_u(const ScalarArray& u) {
     update_thermo(p_, eos_, i);
   }
   forces_ready_ = false;
+  next_rung_ready_ = false;
 }
 
 void Simulation::set_vel(const Vec3Array& vel) {
@@ -241,6 +265,7 @@ void Simulation::set_vel(const Vec3Array& vel) {
   for (int k = cfg_.dim; k < 3; ++k) p_.vel.col(k).setZero();
   p_.vpred = p_.vel;
   forces_ready_ = false;
+  next_rung_ready_ = false;
 }
 
 void Simulation::restore(double time, int64_t steps) {
@@ -249,6 +274,8 @@ void Simulation::restore(double time, int64_t steps) {
   time_ = time;
   steps_ = steps;
   ent_ready_ = density_ready_ = forces_ready_ = true;
+  next_rung_ready_ = false;
+  list_perm_.clear();
   nb_.gather_valid = false;  // lists are not checkpointed: the limiter searches instead
   rebuild_cells();
 }
@@ -347,14 +374,20 @@ StepStats Simulation::step(double dDelta) {
   StepStats st;
   const int64_t d0 = density_interactions, f0 = force_interactions, u0 = particle_updates;
   if (!forces_ready_) {
+    renumber_lists();
     p_.set_all_active();
     force_pass("initial forces");
     forces_ready_ = true;
   }
-  // Rungs from the criteria at the synchronised start, then the neighbour limiter.
-#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
-  for (int64_t i = 0; i < n; ++i) p_.rung[i] = rung_from_dt(criterion_dt(p_, i, cfg_), dDelta, cfg_);
-  if (cfg_.rung_limiter) limit_rungs(p_, nb_, cells_, cfg_);
+  // Rungs from the criteria at the synchronised start, then the neighbour limiter:
+  // found at the end of the last step when nothing changed since.
+  if (next_rung_ready_ && next_rung_delta_ == dDelta) {
+    p_.rung = next_rung_;
+  } else {
+    renumber_lists();
+    start_rungs(dDelta);
+  }
+  next_rung_ready_ = false;
   saved_.rung = p_.rung;
 
   const int TB = TICK_BITS;
@@ -460,6 +493,16 @@ StepStats Simulation::step(double dDelta) {
   st.density_interactions = density_interactions - d0;
   st.force_interactions = force_interactions - f0;
   st.particle_updates = particle_updates - u0;
+  // The next step's rungs while this step's closing lists are current (the sort
+  // below does not renumber them), kept aside: rung stays what this step used.
+  if (nb_.gather_valid) {
+    const IntArray used = p_.rung;
+    start_rungs(dDelta);
+    next_rung_ = p_.rung;
+    p_.rung = used;  // copied into its buffer (same size): numpy views stay valid
+    next_rung_delta_ = dDelta;
+    next_rung_ready_ = true;
+  }
   sort_by_cell();
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   double timed = 0;

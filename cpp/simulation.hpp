@@ -76,6 +76,10 @@ class Simulation {
                       int64_t& shortest, int64_t& longest);
   void restore_and_throw(const std::string& msg);
   void sort_by_cell();
+  // Rungs from the time-step criteria, then the neighbour limiter, for a base step of dDelta.
+  void start_rungs(double dDelta);
+  // Apply a sort's permutation to the neighbour lists (deferred until they are read).
+  void renumber_lists();
   [[noreturn]] void fault(int64_t i, const std::string& what);
 
   Config cfg_;
@@ -86,7 +90,13 @@ class Simulation {
   NeighbourLists nb_;
   ForceScratch force_scratch_;
   CellList cells_;
-  double cell_width_ = 0;  // 1.1 x the median fBall at the last sort
+  double cell_width_ = 0;  // 2 x the median fBall at the last sort
+  // The next step's starting rungs, found at the end of a step (while its lists
+  // are current) for a next step of the same dDelta; cleared by any change of state.
+  IntArray next_rung_;
+  double next_rung_delta_ = 0;
+  bool next_rung_ready_ = false;
+  std::vector<int64_t> list_perm_;  // the last sort's permutation, not yet applied to nb_
   double time_ = 0, saved_time_ = 0;
   int64_t steps_ = 0;
   bool forces_ready_ = false, density_ready_ = false;
