@@ -1,0 +1,58 @@
+"""The rungs a base step starts on: the time-step criteria, then the neighbour limiter
+(no particle more than 2 rungs below one within its support), against a numpy
+evaluation of the same rules from the engine's own criteria and supports."""
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from sphtest.engine import Engine, EngineConfig
+
+TICK_BITS = 40
+
+
+def rung_from_dt(dt, dDelta, max_rung):
+    limit = max(0, min(max_rung - 1, TICK_BITS))
+    r = np.zeros(len(dt), dtype=int)
+    for n in range(limit):
+        r += dDelta * 2.0 ** -(r) > dt  # one more rung while the step still exceeds the criterion
+    return r
+
+
+def limited(rung, pos, fball, box):
+    """Raise each rung to (largest rung within r < H_i) - 2 until nothing changes."""
+    tree = cKDTree(pos + 0.5 * np.asarray(box), boxsize=box)
+    nbrs = [tree.query_ball_point(pos[i] + 0.5 * np.asarray(box), fball[i] * (1 - 1e-12))
+            for i in range(len(pos))]
+    rung = rung.copy()
+    while True:
+        nxt = np.array([max(rung[i], rung[j].max() - 2) for i, j in enumerate(nbrs)])
+        if np.array_equal(nxt, rung):
+            return rung
+        rung = nxt
+
+
+def hot_spot_gas(seed, n, box):
+    rng = np.random.default_rng(seed)
+    pos = (rng.random((n, 3)) - 0.5) * np.asarray(box)
+    vel = rng.normal(0, 0.1, (n, 3))
+    mass = np.full(n, 1.0 / n)
+    u = np.ones(n)
+    u[np.argsort((pos ** 2).sum(1))[:8]] *= 3000.0  # a hot centre: deep rungs in a quiet box
+    return pos, vel, mass, u
+
+
+@pytest.mark.parametrize("next_delta", [0.01, 0.004])
+def test_step_starts_on_the_limited_criterion_rungs(next_delta):
+    """The second step's starting rungs (found at the end of the first step for the same
+    dDelta, or afresh for another) are the limiter applied to the criteria rungs."""
+    box = (1.0, 1.0, 1.0)
+    cfg = EngineConfig(dim=3, box=box, kernel=0, n_smooth=32.0, alpha=1.0, beta=2.0)
+    eng = Engine(*hot_spot_gas(3, 6000, box), cfg)
+    eng.step(0.01)
+    dt = np.minimum(eng.get("dt_courant"), eng.get("dt_accel"))
+    start = rung_from_dt(dt, next_delta, cfg.max_rung)
+    expect = limited(start, eng.get("pos"), eng.get("fball"), box)
+    assert (expect > start).sum() > 50  # the limiter has work to do
+    assert expect.max() - np.median(expect) >= 4  # and a quiet box far from it
+    rec = eng.step(next_delta)
+    assert rec.rung_histogram == np.bincount(expect).tolist()
