@@ -32,17 +32,19 @@ void CellList::coords_of(const double* x, int* c) const {
   }
 }
 
+void CellList::grid(int dim, const double* box, double min_width, int* ncell) {
+  for (int k = 0; k < 3; ++k) {
+    const int n = k < dim && min_width > 0 ? (int)std::floor(box[k] / min_width) : 1;
+    // Capped, so huge particle counts in tiny radii do not allocate absurd grids.
+    ncell[k] = std::max(1, std::min(n, 1024));
+  }
+}
+
 void CellList::build(const Vec3Array& pos, int dim_, const double* box_, double min_width) {
   dim = dim_;
+  grid(dim, box_, min_width, ncell);
   for (int k = 0; k < 3; ++k) {
     box[k] = box_[k];
-    if (k < dim) {
-      int n = min_width > 0 ? (int)std::floor(box[k] / min_width) : 1;
-      // Cap the grid so huge particle counts in tiny radii do not allocate absurd grids.
-      ncell[k] = std::max(1, std::min(n, 1024));
-    } else {
-      ncell[k] = 1;
-    }
     width[k] = box[k] / ncell[k];
   }
   skin = 0;

@@ -32,6 +32,8 @@ struct CellList {
 
   // Build for particles at pos with cells no narrower than min_width.
   void build(const Vec3Array& pos, int dim, const double* box, double min_width);
+  // The cells per axis build() makes for these arguments.
+  static void grid(int dim, const double* box, double min_width, int* ncell);
   // The cells in Morton (Z-curve) order: neighbouring cells are mostly close in
   // this order along every axis, not only along x, so walking cells (and storing
   // particles) in it keeps a pass's working set in cache.

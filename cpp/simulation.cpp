@@ -134,7 +134,15 @@ void Simulation::sort_by_cell() {
   auto mid = h.begin() + h.size() / 2;
   std::nth_element(h.begin(), mid, h.end());
   cell_width_ = 2.0 * *mid;
-  rebuild_cells();
+  // A step ends with a full substep that rebuilt the cells, and nothing has moved
+  // since (no drift: skin 0): unless the new width changes the grid, the same
+  // cells would be built again.
+  int grid[3];
+  CellList::grid(cfg_.dim, cfg_.box, cell_width_, grid);
+  const bool same = (int64_t)cells_.cell_of.size() == p_.size() && cells_.skin == 0.0 &&
+                    grid[0] == cells_.ncell[0] && grid[1] == cells_.ncell[1] && grid[2] == cells_.ncell[2];
+  if (same) cells_.skin_max = cfg_.cell_skin * cell_width_;
+  else rebuild_cells();
   PhaseTimer timer(phase_seconds_[PHASE_CELLS]);
   const std::vector<int64_t> perm = cells_.order();
   p_.permute(perm);
