@@ -250,19 +250,23 @@ struct Solver {
     const double iH = 1.0 / H, C = K.norm * K.inv_pow(H);
     const double* vi = &p.vpred(i, 0);
     double rho = 0, drho = 0, dv = 0, cv0 = 0, cv1 = 0, cv2 = 0;
-    std::vector<uint32_t>& list = nb.gather[i];
-    list.clear();
     const double H2 = H * H;
-    list.resize(s.n);
     {
-      // Branch-free: whether r^2 < H^2 is unpredictable.
-      uint32_t* out = list.data();
+      // Appended to this thread's arena, branch-free: whether r^2 < H^2 is unpredictable.
+      const int t = thread_index();
+      std::vector<uint32_t>& arena = nb.arena[t];
+      const int64_t start = (int64_t)arena.size();
+      arena.resize(start + s.n);
+      uint32_t* out = arena.data() + start;
       int64_t m = 0;
       for (int64_t c = 0; c < s.n; ++c) {
         out[m] = s.j[c];
         m += s.r2[c] < H2;
       }
-      list.resize(m);
+      arena.resize(start + m);
+      nb.list_start[i] = start;
+      nb.list_size[i] = (uint32_t)m;
+      nb.list_owner[i] = (uint16_t)t;
     }
     {
       // w and dw are zero outside H (and on the padding), so every term there is 0.
@@ -317,6 +321,8 @@ struct Solver {
     std::string failure;
 #pragma omp parallel reduction(+ : interactions) reduction(max : max_iter) if ((int64_t)p.density_list.size() > PARALLEL_MIN)
     {
+#pragma omp single
+      nb.start_lists(thread_count());
       Scratch s;
 #pragma omp for schedule(dynamic, 1)
       for (int64_t b = 0; b < nblocks; ++b) {

@@ -55,7 +55,8 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
     if (simd) {
       // Every j with r < max(H_i, H_j): i's gather list (itself included: r = 0
       // adds nothing) and the j that see i, padded with i to whole lanes.
-      nbrs.assign(nb.gather[i].begin(), nb.gather[i].end());
+      const NeighbourLists::Span own = nb.gather(i);
+      nbrs.assign(own.begin(), own.end());
       nbrs.insert(nbrs.end(), nb.scatter.begin() + s0, nb.scatter.begin() + s1);
       while (nbrs.size() % 8) nbrs.push_back((uint32_t)i);
       PairLanes lanes(max_signal);
@@ -89,7 +90,7 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
     if (!simd)
 #endif
     {
-      for (uint32_t j : nb.gather[i])
+      for (uint32_t j : nb.gather(i))
         if (j != i) pair(j);
       for (int64_t k = s0; k < s1; ++k) pair(nb.scatter[k]);
     }
@@ -134,7 +135,7 @@ void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, Fo
       const uint32_t j = p.density_list[q];  // the particles whose lists are current
       const double Hj = fball[j];
       const double* xj = &p.pos(j, 0);
-      const std::vector<uint32_t>& list = nb.gather[j];
+      const NeighbourLists::Span list = nb.gather(j);
       if (mine.size() < m + list.size()) mine.resize(2 * (m + list.size()));
       // Every entry tested, the hits appended without a branch: whether H_j > H_i
       // is a coin toss on a uniform lattice.

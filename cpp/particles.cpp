@@ -74,25 +74,38 @@ void Particles::permute(const std::vector<int64_t>& perm) {
 }
 
 void NeighbourLists::resize(int64_t n) {
-  gather.assign(n, {});
+  arena.assign(1, {});
+  list_start.assign(n, 0);
+  list_size.assign(n, 0);
+  list_owner.assign(n, 0);
   gather_valid = false;
   scatter.clear();
   scatter_start.assign(1, 0);
   scatter_slot.assign(n, 0);
 }
 
+void NeighbourLists::start_lists(int threads) {
+  if ((int)arena.size() < threads) arena.resize(threads);
+  for (auto& a : arena) a.clear();
+}
+
 void NeighbourLists::permute(const std::vector<int64_t>& perm) {
   std::vector<uint32_t> new_index(perm.size());
   for (size_t k = 0; k < perm.size(); ++k) new_index[perm[k]] = (uint32_t)k;
-  // Moved, not copied: each list keeps its buffer.
-  const int64_t n = (int64_t)perm.size();
-  std::vector<std::vector<uint32_t>> moved(n);
-#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
-  for (int64_t i = 0; i < n; ++i) {
-    moved[i] = std::move(gather[perm[i]]);
-    for (uint32_t& j : moved[i]) j = new_index[j];
+  // The lists stay where they are in the arenas: their entries are renumbered,
+  // and each particle's (start, size, owner) follows it.
+  for (auto& a : arena) {
+    const int64_t m = (int64_t)a.size();
+#pragma omp parallel for schedule(static) if (m > PARALLEL_MIN)
+    for (int64_t k = 0; k < m; ++k) a[k] = new_index[a[k]];
   }
-  gather.swap(moved);
+  auto follow = [&](auto& v) {
+    auto old = v;
+    for (size_t k = 0; k < perm.size(); ++k) v[k] = old[perm[k]];
+  };
+  follow(list_start);
+  follow(list_size);
+  follow(list_owner);
   scatter.clear();
   scatter_start.assign(1, 0);
 }

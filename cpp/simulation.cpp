@@ -485,7 +485,7 @@ StepStats Simulation::step(double dDelta) {
           t_end[j] = end;
           p_.rung[j] = floor_rung;
         };
-        for (uint32_t j : nb_.gather[i]) wake(j);
+        for (uint32_t j : nb_.gather(i)) wake(j);
         for (int64_t s = nb_.scatter_start[k]; s < nb_.scatter_start[k + 1]; ++s) wake(nb_.scatter[s]);
       }
     }

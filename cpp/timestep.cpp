@@ -71,7 +71,7 @@ int64_t limit_rungs(Particles& p, const NeighbourLists& nb, const CellList& cell
         if (around[cells.cell_of[i]] - 2 <= r) {
           // no neighbour rung can raise it
         } else if (nb.gather_valid) {  // the density pass's lists: no search
-          for (uint32_t j : nb.gather[i]) r = std::max(r, (int)p.rung[j] - 2);
+          for (uint32_t j : nb.gather(i)) r = std::max(r, (int)p.rung[j] - 2);
         } else {  // the same neighbours (r < H_i, tested as the density pass tests it) by a search
           const double H = p.fball[i];
           for_each_neighbour(cells, p.pos, i, H, scratch, [&](int64_t j, const double*, double r2) {
