@@ -43,12 +43,23 @@ void Particles::list_active() {
 
 template <typename A>
 static void permute_rows(A& a, const std::vector<int64_t>& perm) {
-  // Copy back into the same buffer: numpy views of these arrays stay valid.
-  A b(a.rows(), a.cols());
-  const int64_t n = (int64_t)perm.size();
-#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
-  for (int64_t i = 0; i < n; ++i) b.row(i) = a.row(perm[i]);
-  a = b;
+  // Through a scratch buffer kept between calls (a fresh one per array and step
+  // is fresh pages the kernel faults in and zeroes: ~200 MB a step at 128^3),
+  // copied back into the same buffer: numpy views of these arrays stay valid.
+  using T = typename A::Scalar;
+  static thread_local std::vector<T> scratch;  // engines may step in parallel Python threads
+  const int64_t n = (int64_t)perm.size(), w = a.cols();
+  scratch.resize(n * w);
+  T* d = a.data();
+  T* b = scratch.data();
+#pragma omp parallel if (n > PARALLEL_MIN)
+  {
+#pragma omp for schedule(static)
+    for (int64_t i = 0; i < n; ++i)
+      for (int64_t k = 0; k < w; ++k) b[i * w + k] = d[perm[i] * w + k];  // row-major rows, or a column
+#pragma omp for schedule(static)
+    for (int64_t i = 0; i < n * w; ++i) d[i] = b[i];
+  }
 }
 
 template <typename T>
