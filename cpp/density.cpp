@@ -22,7 +22,7 @@ void guess_fball(Particles& p, const Config& cfg) {
 }
 
 void update_thermo(Particles& p, const IdealGas& eos, int64_t i) {
-  const double u = eos.u_from_ent(p.entpred[i], p.rho[i]);
+  const double u = eos.u_from_ent_f(p.entpred[i], p.rho_gm1[i]);
   p.u[i] = u;
   p.pressure[i] = eos.pressure(p.rho[i], u);
   p.sound[i] = eos.sound_speed(u);
@@ -305,6 +305,7 @@ struct Solver {
     dv *= gC; cv0 *= gC; cv1 *= gC; cv2 *= gC;
     const double omega = too_large ? 1.0 : 1.0 + H / (dim * rho) * drho;
     p.rho[i] = rho;
+    p.rho_gm1[i] = eos.rho_factor(rho);
     p.omega[i] = omega;
     p.divv[i] = dv / (rho * omega);
     p.curlv[i] = std::sqrt(cv0 * cv0 + cv1 * cv1 + cv2 * cv2) / (rho * omega);

@@ -9,15 +9,20 @@ struct IdealGas {
   double gamma = 5.0 / 3.0;
   bool isentropic = true;
 
-  double u_from_ent(double ent, double rho) const {
-    return isentropic ? ent * std::pow(rho, gamma - 1.0) / (gamma - 1.0) : ent;
-  }
+  // rho^(gamma - 1), the factor between A and u: the density pass keeps it per
+  // particle, so the force pass and the kicks do not take the power again.
+  double rho_factor(double rho) const { return isentropic ? std::pow(rho, gamma - 1.0) : 1.0; }
+  double u_from_ent(double ent, double rho) const { return u_from_ent_f(ent, rho_factor(rho)); }
   double ent_from_u(double u, double rho) const {
-    return isentropic ? u * (gamma - 1.0) / std::pow(rho, gamma - 1.0) : u;
+    return isentropic ? u * (gamma - 1.0) / rho_factor(rho) : u;
   }
-  // d(ent)/dt from du/dt at fixed density (only heating changes A).
-  double dent_from_du(double du, double rho) const {
-    return isentropic ? du * (gamma - 1.0) / std::pow(rho, gamma - 1.0) : du;
+  // The same with rho^(gamma - 1) given.
+  double u_from_ent_f(double ent, double rho_gm1) const {
+    return isentropic ? ent * rho_gm1 / (gamma - 1.0) : ent;
+  }
+  // d(ent)/dt from du/dt at fixed density (only heating changes A), rho^(gamma - 1) given.
+  double dent_from_du_f(double du, double rho_gm1) const {
+    return isentropic ? du * (gamma - 1.0) / rho_gm1 : du;
   }
   double pressure(double rho, double u) const { return (gamma - 1.0) * rho * u; }
   double sound_speed(double u) const { return std::sqrt(gamma * (gamma - 1.0) * u); }

@@ -95,7 +95,7 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
       for (int64_t k = s0; k < s1; ++k) pair(nb.scatter[k]);
     }
     p.acc(i, 0) = ax; p.acc(i, 1) = ay; p.acc(i, 2) = az;
-    p.dent[i] = eos.dent_from_du(du, a.rho);
+    p.dent[i] = eos.dent_from_du_f(du, p.rho_gm1[i]);
     const double half = 0.5 * a.H;  // pkdgrav3 uses fBall/2 in both criteria
     p.dt_courant[i] = max_signal > 0 ? cfg.eta_courant * half / max_signal
                                      : std::numeric_limits<double>::infinity();

@@ -11,6 +11,7 @@ void Particles::resize(int64_t n) {
   for (ScalarArray* a : {&mass, &ent, &entpred, &dent, &u, &rho, &fball, &omega, &pressure, &sound,
                          &divv, &curlv, &balsara, &dt_courant, &dt_accel})
     a->setZero(n);
+  rho_gm1.setOnes(n);
   acc.setZero(); vpred.setZero();
   rung.setZero(n);
   iorder.resize(n);
@@ -71,7 +72,7 @@ static void permute_vec(std::vector<T>& a, const std::vector<int64_t>& perm) {
 
 void Particles::permute(const std::vector<int64_t>& perm) {
   for (Vec3Array* a : {&pos, &vel, &acc, &vpred}) permute_rows(*a, perm);
-  for (ScalarArray* a : {&mass, &ent, &entpred, &dent, &u, &rho, &fball, &omega, &pressure, &sound,
+  for (ScalarArray* a : {&mass, &ent, &entpred, &dent, &u, &rho, &rho_gm1, &fball, &omega, &pressure, &sound,
                          &divv, &curlv, &balsara, &dt_courant, &dt_accel})
     permute_rows(*a, perm);
   permute_rows(rung, perm);

@@ -20,6 +20,7 @@ struct Particles {
   ScalarArray dent;          // d(ent)/dt
   ScalarArray u;             // specific internal energy at the current time
   ScalarArray rho, fball, omega, pressure, sound, divv, curlv, balsara;
+  ScalarArray rho_gm1;       // rho^(gamma - 1) of the isentropic gas (1 otherwise), set with rho
   ScalarArray dt_courant, dt_accel;
   IntArray rung;
   IndexArray iorder;         // index of each particle in the input

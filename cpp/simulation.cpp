@@ -277,6 +277,8 @@ void Simulation::set_vel(const Vec3Array& vel) {
 }
 
 void Simulation::restore(double time, int64_t steps) {
+  // Not checkpointed: derived from rho as the density pass derives it (the same bits).
+  for (int64_t i = 0; i < p_.size(); ++i) p_.rho_gm1[i] = eos_.rho_factor(p_.rho[i]);
   p_.vpred = p_.vel;
   p_.entpred = p_.ent;
   time_ = time;
