@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <climits>
 #include <limits>
 
 #include "neighbours.hpp"
@@ -29,60 +30,112 @@ double criterion_dt(const Particles& p, int64_t i, const Config& cfg) {
   return dt;
 }
 
+namespace {
+
+// f[c] = the largest f over the 3x3x3 cells around c (periodic; an axis of one
+// or two cells is covered whole).
+void max_filter3(const CellList& cells, std::vector<int32_t>& f) {
+  const int64_t nc = cells.ncells();
+  std::vector<int32_t> g(nc);
+  for (int k = 0; k < cells.dim; ++k) {
+    const int64_t n = cells.ncell[k];
+    if (n == 1) continue;
+    const int64_t stride = k == 0 ? 1 : (k == 1 ? cells.ncell[0] : (int64_t)cells.ncell[0] * cells.ncell[1]);
+#pragma omp parallel for schedule(static) if (nc > PARALLEL_MIN)
+    for (int64_t c = 0; c < nc; ++c) {
+      const int64_t v = (c / stride) % n, base = c - v * stride;
+      const int64_t up = base + ((v + 1) % n) * stride, down = base + ((v + n - 1) % n) * stride;
+      g[c] = std::max({f[c], f[up], f[down]});
+    }
+    f.swap(g);
+  }
+}
+
+}  // namespace
+
 int64_t limit_rungs(Particles& p, const NeighbourLists& nb, const CellList& cells, const Config& cfg) {
   const int64_t n = p.size(), nc = cells.ncells();
-  int64_t raised_total = 0;
-  std::vector<int32_t> next(n);
   // A particle can be raised only if some cell its support reaches holds a rung
   // more than 2 above its own: the largest rung around each cell lets most of a
-  // quiet box skip its neighbour loops.
-  std::vector<int32_t> cell_rung(nc), around(nc);
+  // quiet box skip its neighbour loops, and whole cells are skipped when even
+  // their lowest rung is high enough. Each pass reads the rungs of the last
+  // (raised particles are applied after it), so the result is the same
+  // fixed point in any order.
   std::vector<double> cell_h(nc);
+  std::vector<int32_t> cell_lo(nc), cell_hi(nc), around;
+  std::vector<uint8_t> dirty(nc, 1);
+  double wmin = cells.width[0];
+  for (int k = 1; k < cells.dim; ++k) wmin = std::min(wmin, cells.width[k]);
+  std::vector<std::vector<std::pair<uint32_t, int32_t>>> parts;
+  int64_t raised_total = 0;
   for (int pass = 0; pass < 64; ++pass) {
+#pragma omp parallel for schedule(static) if (nc > PARALLEL_MIN)
+    for (int64_t c = 0; c < nc; ++c) {
+      if (!dirty[c]) continue;
+      dirty[c] = 0;
+      int32_t lo = INT32_MAX, hi = 0;
+      double h = 0.0;
+      for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
+        const int64_t i = cells.index[q];
+        lo = std::min(lo, p.rung[i]);
+        hi = std::max(hi, p.rung[i]);
+        h = std::max(h, p.fball[i]);
+      }
+      cell_lo[c] = lo;
+      cell_hi[c] = hi;
+      if (pass == 0) cell_h[c] = h;
+    }
+    around = cell_hi;
+    max_filter3(cells, around);
     int64_t raised = 0;
 #pragma omp parallel reduction(+ : raised) if (n > PARALLEL_MIN)
     {
+#pragma omp single
+      {
+        parts.resize(thread_count());
+        for (auto& v : parts) v.clear();
+      }
+      std::vector<std::pair<uint32_t, int32_t>>& mine = parts[thread_index()];
       NeighbourScratch scratch;
       std::vector<CellList::Near> near;
-#pragma omp for schedule(static)
-      for (int64_t c = 0; c < nc; ++c) {
-        int32_t rmax = 0;
-        double hmax = 0.0;
-        for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
-          rmax = std::max(rmax, p.rung[cells.index[q]]);
-          hmax = std::max(hmax, p.fball[cells.index[q]]);
-        }
-        cell_rung[c] = rmax;
-        cell_h[c] = hmax;
-      }
 #pragma omp for schedule(dynamic, 16)
       for (int64_t c = 0; c < nc; ++c) {
-        int cc[3];
-        cells.cell_coords(c, cc);
-        // Neighbours of a particle listed here: within its support, each up to skin from its cell.
-        cells.cells_near(cc, cell_h[c] + 2 * cells.skin, near);
-        int32_t rmax = 0;
-        for (const CellList::Near& nc_ : near) rmax = std::max(rmax, cell_rung[nc_.cell]);
-        around[c] = rmax;
-      }
-#pragma omp for schedule(dynamic, 64)
-      for (int64_t i = 0; i < n; ++i) {
-        int r = p.rung[i];
-        if (around[cells.cell_of[i]] - 2 <= r) {
-          // no neighbour rung can raise it
-        } else if (nb.gather_valid) {  // the density pass's lists: no search
-          for (uint32_t j : nb.gather(i)) r = std::max(r, (int)p.rung[j] - 2);
-        } else {  // the same neighbours (r < H_i, tested as the density pass tests it) by a search
-          const double H = p.fball[i];
-          for_each_neighbour(cells, p.pos, i, H, scratch, [&](int64_t j, const double*, double r2) {
-            if (std::sqrt(r2) < H) r = std::max(r, (int)p.rung[j] - 2);
-          });
+        // Neighbours of a particle listed here: within its support, each up to skin
+        // from its cell; the 27 cells around hold them unless the support is wider.
+        const double reach = cell_h[c] + 2 * cells.skin;
+        int32_t top = around[c];
+        if (reach > wmin) {
+          int cc[3];
+          cells.cell_coords(c, cc);
+          cells.cells_near(cc, reach, near);
+          top = 0;
+          for (const CellList::Near& nc_ : near) top = std::max(top, cell_hi[nc_.cell]);
         }
-        next[i] = r;
-        if (r > p.rung[i]) ++raised;
+        if (top - 2 <= cell_lo[c]) continue;
+        for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
+          const int64_t i = cells.index[q];
+          int r = p.rung[i];
+          if (top - 2 <= r) continue;  // no neighbour rung can raise it
+          if (nb.gather_valid) {  // the density pass's lists: no search
+            for (uint32_t j : nb.gather(i)) r = std::max(r, (int)p.rung[j] - 2);
+          } else {  // the same neighbours (r < H_i, tested as the density pass tests it) by a search
+            const double H = p.fball[i];
+            for_each_neighbour(cells, p.pos, i, H, scratch, [&](int64_t j, const double*, double r2) {
+              if (std::sqrt(r2) < H) r = std::max(r, (int)p.rung[j] - 2);
+            });
+          }
+          if (r > p.rung[i]) {
+            mine.push_back({(uint32_t)i, r});
+            ++raised;
+          }
+        }
       }
     }
-    for (int64_t i = 0; i < n; ++i) p.rung[i] = next[i];
+    for (const auto& part : parts)
+      for (const auto& e : part) {
+        p.rung[e.first] = e.second;
+        dirty[cells.cell_of[e.first]] = 1;
+      }
     raised_total += raised;
     if (raised == 0) break;
   }
