@@ -2,6 +2,8 @@
 
 #include "config.hpp"
 
+#include <algorithm>
+#include <cstring>
 #include <utility>
 
 namespace sph {
@@ -83,6 +85,42 @@ void Particles::permute(const std::vector<int64_t>& perm) {
   density_list.clear();
   for (size_t i = 0; i < needs_density.size(); ++i)
     if (needs_density[i]) density_list.push_back((uint32_t)i);
+}
+
+#if defined(__x86_64__) && defined(__GLIBCXX__)
+static_assert(sizeof(Particles) == 472,
+              "Particles gained or lost a member: list it in copy_from, permute and resize, then update this size");
+#endif
+
+void Particles::copy_from(const Particles& o) {
+  if (o.size() != size()) { *this = o; return; }
+  struct Block { char* dst; const char* src; size_t bytes; };
+  std::vector<Block> blocks;
+  auto add = [&](void* dst, const void* src, size_t bytes) {
+    // 1 MB pieces, so the threads share every array.
+    const size_t piece = size_t(1) << 20;
+    for (size_t b = 0; b < bytes; b += piece)
+      blocks.push_back({(char*)dst + b, (const char*)src + b, std::min(piece, bytes - b)});
+  };
+  for (auto [d, s] : {std::pair<Vec3Array*, const Vec3Array*>{&pos, &o.pos}, {&vel, &o.vel}, {&acc, &o.acc},
+                      {&vpred, &o.vpred}})
+    add(d->data(), s->data(), sizeof(double) * s->size());
+  for (auto [d, s] : {std::pair<ScalarArray*, const ScalarArray*>{&mass, &o.mass}, {&ent, &o.ent},
+                      {&entpred, &o.entpred}, {&dent, &o.dent}, {&u, &o.u}, {&rho, &o.rho}, {&rho_gm1, &o.rho_gm1},
+                      {&fball, &o.fball}, {&omega, &o.omega}, {&pressure, &o.pressure}, {&sound, &o.sound},
+                      {&divv, &o.divv}, {&curlv, &o.curlv}, {&balsara, &o.balsara}, {&dt_courant, &o.dt_courant},
+                      {&dt_accel, &o.dt_accel}})
+    add(d->data(), s->data(), sizeof(double) * s->size());
+  add(rung.data(), o.rung.data(), sizeof(int32_t) * o.rung.size());
+  add(iorder.data(), o.iorder.data(), sizeof(int64_t) * o.iorder.size());
+  add(active.data(), o.active.data(), o.active.size());
+  add(needs_density.data(), o.needs_density.data(), o.needs_density.size());
+  add(too_large.data(), o.too_large.data(), o.too_large.size());
+  const int64_t nb = (int64_t)blocks.size();
+#pragma omp parallel for schedule(static) if (size() > PARALLEL_MIN)
+  for (int64_t b = 0; b < nb; ++b) std::memcpy(blocks[b].dst, blocks[b].src, blocks[b].bytes);
+  active_list = o.active_list;
+  density_list = o.density_list;
 }
 
 void NeighbourLists::resize(int64_t n) {

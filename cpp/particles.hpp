@@ -37,6 +37,9 @@ struct Particles {
   void resize(int64_t n);
   // Reorder every array by perm (new[i] = old[perm[i]]).
   void permute(const std::vector<int64_t>& perm);
+  // *this = o, the arrays copied by all threads (a base step saves its start
+  // state this way; one thread's memcpy was 85 ms of a 128^3 step).
+  void copy_from(const Particles& o);
 };
 
 // Neighbour lists of the current substep, kept apart from the particle state

@@ -379,7 +379,7 @@ StepStats Simulation::step(double dDelta) {
   // A first force pass needs every particle's list current (not so after set_u or
   // set_vel following a partial substep, or after a restore).
   if (!density_ready_ || (!forces_ready_ && !nb_.gather_valid)) compute_density();
-  saved_ = p_;
+  saved_.copy_from(p_);
   saved_time_ = time_;
   StepStats st;
   const int64_t d0 = density_interactions, f0 = force_interactions, u0 = particle_updates;
