@@ -86,6 +86,16 @@ std::vector<int64_t> CellList::order() const {
   return perm;
 }
 
+int64_t CellList::order_breaks() const {
+  const int64_t nc = ncells(), n = (int64_t)cell_of.size();
+  std::vector<int64_t> rank(nc);
+  for (int64_t k = 0; k < nc; ++k) rank[morton[k]] = k;
+  int64_t breaks = 0;
+#pragma omp parallel for schedule(static) reduction(+ : breaks) if (n > PARALLEL_MIN)
+  for (int64_t i = 1; i < n; ++i) breaks += rank[cell_of[i]] < rank[cell_of[i - 1]];
+  return breaks;
+}
+
 void CellList::renumber_sorted() {
   // Cell by cell in Morton order, the particles now hold consecutive slots.
   int64_t slot = 0;

@@ -41,6 +41,9 @@ struct CellList {
   int morton_shape[3] = {0, 0, 0};  // the grid morton was made for
   // The particles in Morton order of their cells (a permutation for Particles::permute).
   std::vector<int64_t> order() const;
+  // Where index order breaks the Morton order of cells: consecutive particles
+  // whose cells come in the wrong order (0 right after a sort).
+  int64_t order_breaks() const;
   // The same cells after the particles were reordered by order(): no positions
   // need binning again.
   void renumber_sorted();

@@ -128,12 +128,16 @@ void Simulation::start_rungs(double dDelta) {
   if (cfg_.rung_limiter) limit_rungs(p_, nb_, cells_, cfg_);
 }
 
-void Simulation::sort_by_cell() {
+void Simulation::set_cell_width() {
   // The width follows the supports once a base step (a substep's rebuild keeps it).
   std::vector<double> h(p_.fball.data(), p_.fball.data() + p_.size());
   auto mid = h.begin() + h.size() / 2;
   std::nth_element(h.begin(), mid, h.end());
   cell_width_ = 2.0 * *mid;
+}
+
+void Simulation::sort_by_cell() {
+  set_cell_width();
   // A step ends with a full substep that rebuilt the cells, and nothing has moved
   // since (no drift: skin 0): unless the new width changes the grid, the same
   // cells would be built again.
@@ -144,7 +148,12 @@ void Simulation::sort_by_cell() {
   if (same) cells_.skin_max = cfg_.cell_skin * cell_width_;
   else rebuild_cells();
   PhaseTimer timer(phase_seconds_[PHASE_CELLS]);
-  const std::vector<int64_t> perm = cells_.order();
+  // Reorder only once enough particles have left the Morton order (each that
+  // moved to another cell breaks it at most twice): reordering copies every
+  // array, ~130 ms a step at 128^3, while a few strays cost little locality.
+  // The order is part of the checkpointed state, so a restart continues it.
+  if (cells_.order_breaks() * 64 <= p_.size()) return;
+  std::vector<int64_t> perm = cells_.order();
   p_.permute(perm);
   if (next_rung_ready_) {
     const IntArray r = next_rung_;
@@ -152,8 +161,8 @@ void Simulation::sort_by_cell() {
   }
   // The lists are renumbered only if read before the next density pass rewrites
   // them (after set_u, or a step of another dDelta): a normal next step never does.
-  if (nb_.gather_valid) list_perm_ = perm;
   cells_.renumber_sorted();
+  if (nb_.gather_valid) list_perm_ = std::move(perm);
 }
 
 Totals Simulation::totals() const {
@@ -277,6 +286,7 @@ void Simulation::set_vel(const Vec3Array& vel) {
 }
 
 void Simulation::restore(double time, int64_t steps) {
+  set_cell_width();  // as the run had it after its last step (the constructor saw guessed supports)
   // Not checkpointed: derived from rho as the density pass derives it (the same bits).
   for (int64_t i = 0; i < p_.size(); ++i) p_.rho_gm1[i] = eos_.rho_factor(p_.rho[i]);
   p_.vpred = p_.vel;

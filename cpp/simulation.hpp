@@ -76,6 +76,7 @@ class Simulation {
                       int64_t& shortest, int64_t& longest);
   void restore_and_throw(const std::string& msg);
   void sort_by_cell();
+  void set_cell_width();  // 2 x the median fBall
   // Rungs from the time-step criteria, then the neighbour limiter, for a base step of dDelta.
   void start_rungs(double dDelta);
   // Apply a sort's permutation to the neighbour lists (deferred until they are read).

@@ -118,11 +118,10 @@ int64_t limit_rungs(Particles& p, const NeighbourLists& nb, const CellList& cell
           if (top - 2 <= r) continue;  // no neighbour rung can raise it
           if (nb.gather_valid) {  // the density pass's lists: no search
             for (uint32_t j : nb.gather(i)) r = std::max(r, (int)p.rung[j] - 2);
-          } else {  // the same neighbours (r < H_i, tested as the density pass tests it) by a search
+          } else {  // the same neighbours by a search: r^2 < H_i^2, the lists' own test
             const double H = p.fball[i];
-            for_each_neighbour(cells, p.pos, i, H, scratch, [&](int64_t j, const double*, double r2) {
-              if (std::sqrt(r2) < H) r = std::max(r, (int)p.rung[j] - 2);
-            });
+            for_each_neighbour(cells, p.pos, i, H, scratch,
+                               [&](int64_t j, const double*, double) { r = std::max(r, (int)p.rung[j] - 2); });
           }
           if (r > p.rung[i]) {
             mine.push_back({(uint32_t)i, r});

@@ -56,3 +56,50 @@ def test_step_starts_on_the_limited_criterion_rungs(next_delta):
     assert expect.max() - np.median(expect) >= 4  # and a quiet box far from it
     rec = eng.step(next_delta)
     assert rec.rung_histogram == np.bincount(expect).tolist()
+
+
+def continued_equals_whole(pos, vel, mass, u, cfg):
+    """Run 3 + 4 steps, and 3 steps, a restore from the checkpointed arrays into a fresh
+    engine (as `sphtest run --restart` does), then 4; assert the two end bit-identical."""
+    from sphtest.runner import CHECKPOINT_ARRAYS
+    whole = Engine(pos, vel, mass, u, cfg)
+    part = Engine(pos, vel, mass, u, cfg)
+    for _ in range(3):
+        whole.step(0.01)
+        part.step(0.01)
+    saved = {name: np.array(getattr(part.raw, name)) for name in CHECKPOINT_ARRAYS}
+    again = Engine(pos, vel, mass, u, cfg)
+    for name in CHECKPOINT_ARRAYS:
+        getattr(again.raw, name)[...] = saved[name]
+    again.raw.restore(part.raw.time, part.raw.steps_done)
+    recs = [(whole.step(0.01), again.step(0.01)) for _ in range(4)]
+    assert max(a.substeps for a, _ in recs) >= 4
+    for a, b in recs:
+        assert a.rung_histogram == b.rung_histogram and a.particle_updates == b.particle_updates
+    for name in ("pos", "vel", "rho", "fball", "u"):
+        assert np.array_equal(whole.get(name), again.get(name)), name
+
+
+def test_restart_from_checkpoint_arrays_is_bit_identical_in_3d():
+    """Bit for bit through rungs, particles crossing cells (the internal order is
+    reordered only now and then) and supports far from the constructor's uniform guess
+    (restore takes the cell width from the restored supports: before, it kept the
+    guess's, and this run drifted at 1e-5)."""
+    box = (1.0, 1.0, 1.0)
+    cfg = EngineConfig(dim=3, box=box, kernel=0, n_smooth=32.0, alpha=1.0, beta=2.0, threads=2)
+    pos, vel, mass, u = hot_spot_gas(5, 5000, box)
+    vel *= 20.0  # particles cross cells within a few steps
+    pos[:, 0] = (pos[:, 0] + 0.5) ** 3 - 0.5  # crowded towards x = -1/2
+    continued_equals_whole(pos, vel, mass, u, cfg)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "known, open: in this run the continued engine drifts from the uninterrupted one at 1e-5 from "
+    "its first step; the rungs agree, and without the limiter's wake-ups the runs are identical"))
+def test_restart_with_wake_ups_is_bit_identical_in_3d():
+    box = (1.0, 1.0, 1.0)
+    cfg = EngineConfig(dim=3, box=box, kernel=0, n_smooth=32.0, alpha=1.0, beta=2.0, threads=2)
+    pos, vel, mass, u = hot_spot_gas(5, 5000, box)
+    vel *= 20.0
+    mass[pos[:, 0] > 0] *= 4.0
+    continued_equals_whole(pos, vel, mass, u, cfg)
