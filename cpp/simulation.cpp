@@ -129,8 +129,13 @@ void Simulation::start_rungs(double dDelta) {
 }
 
 void Simulation::set_cell_width() {
-  // The width follows the supports once a base step (a substep's rebuild keeps it).
-  std::vector<double> h(p_.fball.data(), p_.fball.data() + p_.size());
+  // The width follows the supports once a base step (a substep's rebuild keeps it):
+  // the median of every 8th particle's (of all of them for small runs) is near
+  // enough, and one thread's selection over 2M was 20 ms a step.
+  const int64_t n = p_.size(), stride = n > 65536 ? 8 : 1;
+  std::vector<double> h;
+  h.reserve(n / stride + 1);
+  for (int64_t i = 0; i < n; i += stride) h.push_back(p_.fball[i]);
   auto mid = h.begin() + h.size() / 2;
   std::nth_element(h.begin(), mid, h.end());
   cell_width_ = 2.0 * *mid;
