@@ -1,6 +1,7 @@
 """The rungs a base step starts on: the time-step criteria, then the neighbour limiter
 (no particle more than 2 rungs below one within its support), against a numpy
-evaluation of the same rules from the engine's own criteria and supports."""
+evaluation of the same rules from the engine's own criteria and supports; and a 3D
+run continued from its checkpointed arrays, which must not drift from the whole run."""
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
@@ -13,7 +14,7 @@ TICK_BITS = 40
 def rung_from_dt(dt, dDelta, max_rung):
     limit = max(0, min(max_rung - 1, TICK_BITS))
     r = np.zeros(len(dt), dtype=int)
-    for n in range(limit):
+    for _ in range(limit):
         r += dDelta * 2.0 ** -(r) > dt  # one more rung while the step still exceeds the criterion
     return r
 
