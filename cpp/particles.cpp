@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cstring>
+#include <tuple>
+#include <type_traits>
 #include <utility>
 
 namespace sph {
@@ -44,14 +46,41 @@ void Particles::list_active() {
     if (active[i]) active_list.push_back((uint32_t)i);
 }
 
+// Every per-particle array, once: permute and copy_from walk this list (resize sets
+// each array's own starting values). A member missing here would silently not move.
+constexpr auto PARTICLE_ARRAYS = std::make_tuple(
+    &Particles::pos, &Particles::vel, &Particles::acc, &Particles::vpred, &Particles::mass, &Particles::ent,
+    &Particles::entpred, &Particles::dent, &Particles::u, &Particles::rho, &Particles::fball, &Particles::omega,
+    &Particles::pressure, &Particles::sound, &Particles::divv, &Particles::curlv, &Particles::balsara,
+    &Particles::rho_gm1, &Particles::dt_courant, &Particles::dt_accel, &Particles::rung, &Particles::iorder,
+    &Particles::active, &Particles::needs_density, &Particles::too_large);
+
+#if defined(__x86_64__) && defined(__GLIBCXX__)
+static_assert(sizeof(Particles) == 472,
+              "Particles gained or lost a member: list it in PARTICLE_ARRAYS and resize, then update this size");
+#endif
+
+template <typename F>
+static void for_each_array(Particles& p, F&& f) {
+  std::apply([&](auto... m) { (f(p.*m), ...); }, PARTICLE_ARRAYS);
+}
+template <typename F>
+static void for_each_array_pair(Particles& p, const Particles& o, F&& f) {
+  std::apply([&](auto... m) { (f(p.*m, o.*m), ...); }, PARTICLE_ARRAYS);
+}
+
 template <typename A>
-static void permute_rows(A& a, const std::vector<int64_t>& perm) {
-  // Through a scratch buffer kept between calls (a fresh one per array and step
-  // is fresh pages the kernel faults in and zeroes: ~200 MB a step at 128^3),
-  // copied back into the same buffer: numpy views of these arrays stay valid.
-  using T = typename A::Scalar;
+static size_t entries(const A& a) { return (size_t)a.size(); }  // Eigen arrays and vectors alike
+
+// new[i] = old[perm[i]] for one array (rows of width w = size / n), through a scratch
+// buffer kept between calls (a fresh one per array and step is fresh pages the
+// kernel faults in and zeroes: ~200 MB a step at 128^3), copied back into the same
+// buffer: numpy views of these arrays stay valid.
+template <typename A>
+static void permute_array(A& a, const std::vector<int64_t>& perm) {
+  using T = std::remove_reference_t<decltype(*a.data())>;
   static thread_local std::vector<T> scratch;  // engines may step in parallel Python threads
-  const int64_t n = (int64_t)perm.size(), w = a.cols();
+  const int64_t n = (int64_t)perm.size(), w = n ? (int64_t)entries(a) / n : 1;
   scratch.resize(n * w);
   T* d = a.data();
   T* b = scratch.data();
@@ -59,27 +88,14 @@ static void permute_rows(A& a, const std::vector<int64_t>& perm) {
   {
 #pragma omp for schedule(static)
     for (int64_t i = 0; i < n; ++i)
-      for (int64_t k = 0; k < w; ++k) b[i * w + k] = d[perm[i] * w + k];  // row-major rows, or a column
+      for (int64_t k = 0; k < w; ++k) b[i * w + k] = d[perm[i] * w + k];
 #pragma omp for schedule(static)
     for (int64_t i = 0; i < n * w; ++i) d[i] = b[i];
   }
 }
 
-template <typename T>
-static void permute_vec(std::vector<T>& a, const std::vector<int64_t>& perm) {
-  std::vector<T> b(a.size());
-  for (size_t i = 0; i < perm.size(); ++i) b[i] = a[perm[i]];
-  a.swap(b);
-}
-
 void Particles::permute(const std::vector<int64_t>& perm) {
-  for (Vec3Array* a : {&pos, &vel, &acc, &vpred}) permute_rows(*a, perm);
-  for (ScalarArray* a : {&mass, &ent, &entpred, &dent, &u, &rho, &rho_gm1, &fball, &omega, &pressure, &sound,
-                         &divv, &curlv, &balsara, &dt_courant, &dt_accel})
-    permute_rows(*a, perm);
-  permute_rows(rung, perm);
-  permute_rows(iorder, perm);
-  permute_vec(active, perm); permute_vec(needs_density, perm); permute_vec(too_large, perm);
+  for_each_array(*this, [&](auto& a) { permute_array(a, perm); });
   // Flags moved with their particles; the index lists follow them.
   list_active();
   density_list.clear();
@@ -87,35 +103,16 @@ void Particles::permute(const std::vector<int64_t>& perm) {
     if (needs_density[i]) density_list.push_back((uint32_t)i);
 }
 
-#if defined(__x86_64__) && defined(__GLIBCXX__)
-static_assert(sizeof(Particles) == 472,
-              "Particles gained or lost a member: list it in copy_from, permute and resize, then update this size");
-#endif
-
 void Particles::copy_from(const Particles& o) {
   if (o.size() != size()) { *this = o; return; }
   struct Block { char* dst; const char* src; size_t bytes; };
   std::vector<Block> blocks;
-  auto add = [&](void* dst, const void* src, size_t bytes) {
+  for_each_array_pair(*this, o, [&](auto& dst, const auto& src) {
     // 1 MB pieces, so the threads share every array.
-    const size_t piece = size_t(1) << 20;
+    const size_t bytes = sizeof(*src.data()) * entries(src), piece = size_t(1) << 20;
     for (size_t b = 0; b < bytes; b += piece)
-      blocks.push_back({(char*)dst + b, (const char*)src + b, std::min(piece, bytes - b)});
-  };
-  for (auto [d, s] : {std::pair<Vec3Array*, const Vec3Array*>{&pos, &o.pos}, {&vel, &o.vel}, {&acc, &o.acc},
-                      {&vpred, &o.vpred}})
-    add(d->data(), s->data(), sizeof(double) * s->size());
-  for (auto [d, s] : {std::pair<ScalarArray*, const ScalarArray*>{&mass, &o.mass}, {&ent, &o.ent},
-                      {&entpred, &o.entpred}, {&dent, &o.dent}, {&u, &o.u}, {&rho, &o.rho}, {&rho_gm1, &o.rho_gm1},
-                      {&fball, &o.fball}, {&omega, &o.omega}, {&pressure, &o.pressure}, {&sound, &o.sound},
-                      {&divv, &o.divv}, {&curlv, &o.curlv}, {&balsara, &o.balsara}, {&dt_courant, &o.dt_courant},
-                      {&dt_accel, &o.dt_accel}})
-    add(d->data(), s->data(), sizeof(double) * s->size());
-  add(rung.data(), o.rung.data(), sizeof(int32_t) * o.rung.size());
-  add(iorder.data(), o.iorder.data(), sizeof(int64_t) * o.iorder.size());
-  add(active.data(), o.active.data(), o.active.size());
-  add(needs_density.data(), o.needs_density.data(), o.needs_density.size());
-  add(too_large.data(), o.too_large.data(), o.too_large.size());
+      blocks.push_back({(char*)dst.data() + b, (const char*)src.data() + b, std::min(piece, bytes - b)});
+  });
   const int64_t nb = (int64_t)blocks.size();
 #pragma omp parallel for schedule(static) if (size() > PARALLEL_MIN)
   for (int64_t b = 0; b < nb; ++b) std::memcpy(blocks[b].dst, blocks[b].src, blocks[b].bytes);
