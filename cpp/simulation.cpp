@@ -331,7 +331,7 @@ void Simulation::open_and_drift(const std::vector<int64_t>& t_start, const std::
                                 std::vector<uint8_t>& opening, int64_t Tn, double dt, double dDelta,
                                 double damp_rate, int64_t& shortest, int64_t& longest) {
   const int64_t n = p_.size();
-  auto ticks_to_time = [&](int64_t ticks) { return dDelta * std::ldexp((double)ticks, -TICK_BITS); };
+  auto ticks_to_time = [&](int64_t ticks) { return sph::ticks_to_time(ticks, dDelta); };
   int64_t bad = -1;
   int bad_axis = 0;
   double vmax2 = 0.0;
@@ -426,7 +426,7 @@ StepStats Simulation::step(double dDelta) {
   std::vector<int64_t> t_start(n, 0), t_end(n);
   for (int64_t i = 0; i < n; ++i) t_end[i] = len(p_.rung[i]);
   std::vector<uint8_t> opening(n, 1);
-  auto ticks_to_time = [&](int64_t ticks) { return dDelta * std::ldexp((double)ticks, -TB); };
+  auto ticks_to_time = [&](int64_t ticks) { return sph::ticks_to_time(ticks, dDelta); };
   int64_t T = 0;
   while (T < Tend) {
     int64_t Tn = Tend;  // the next sync: the earliest end of a particle's step

@@ -7,12 +7,16 @@
 
 #include "cells.hpp"
 #include "config.hpp"
+#include <cmath>
+
 #include "particles.hpp"
 
 namespace sph {
 
 // Finest rung the integer tick clock can represent.
 constexpr int TICK_BITS = 40;
+// The time of `ticks` of the 2^TICK_BITS ticks of a base step of dDelta.
+inline double ticks_to_time(int64_t ticks, double dDelta) { return dDelta * std::ldexp((double)ticks, -TICK_BITS); }
 
 int rung_limit(const Config& cfg);
 int rung_from_dt(double dt, double dDelta, const Config& cfg);
