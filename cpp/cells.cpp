@@ -131,28 +131,7 @@ void CellList::set_hmax(const ScalarArray& fball) {
     else if (hmax[c] + margin <= 2 * wmin) level[1][c] = hmax[c];
     else far.push_back(c);
   }
-  std::vector<double> line;
-  for (int L = 0; L < 2; ++L) {
-    const int64_t reach_cells = L + 1;
-    std::vector<double>& f = level[L];
-    for (int k = 0; k < dim; ++k) {
-      const int64_t n = ncell[k];
-      if (n == 1) continue;
-      const int64_t stride = k == 0 ? 1 : (k == 1 ? ncell[0] : (int64_t)ncell[0] * ncell[1]);
-      line.resize(n);
-      for (int64_t base = 0; base < nc; ++base) {
-        if ((base / stride) % n != 0) continue;  // one line per start cell
-        for (int64_t v = 0; v < n; ++v) line[v] = f[base + v * stride];
-        for (int64_t v = 0; v < n; ++v) {
-          double m = line[v];
-          // An axis shorter than the block is covered whole (each cell once).
-          const int64_t span = std::min(reach_cells, (n - 1) / 2 + 1);
-          for (int64_t o = 1; o <= span; ++o) m = std::max({m, line[(v + o) % n], line[(v + n - o) % n]});
-          f[base + v * stride] = m;
-        }
-      }
-    }
-  }
+  for (int L = 0; L < 2; ++L) max_filter(level[L], L + 1);
   reach.resize(nc);
   for (int64_t c = 0; c < nc; ++c) reach[c] = std::max(level[0][c], level[1][c]);
   std::vector<Near> near;

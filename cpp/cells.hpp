@@ -5,10 +5,12 @@
 // as the radius spans: a search radius below half the box (every support is
 // capped there) meets at most one image of any particle, so no pair is found twice.
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
 
+#include "config.hpp"
 #include "particles.hpp"
 
 namespace sph {
@@ -53,6 +55,12 @@ struct CellList {
   // Raise hmax (and reach) for the listed particles whose fBall grew since set_hmax.
   void grow_hmax(const ScalarArray& fball, const std::vector<uint32_t>& changed);
 
+  // f[c] = the largest f over the cells within `reach` cells of c along every axis
+  // (periodic; an axis shorter than the block is covered whole, each cell once):
+  // a maximum filter over (2 reach + 1)^dim blocks, one axis at a time.
+  template <typename T>
+  void max_filter(std::vector<T>& f, int reach) const;
+
   int64_t ncells() const { return (int64_t)ncell[0] * ncell[1] * ncell[2]; }
   int64_t cell_index(int cx, int cy, int cz) const { return ((int64_t)cz * ncell[1] + cy) * ncell[0] + cx; }
   // The grid coordinates of cell c (the inverse of cell_index).
@@ -78,6 +86,27 @@ struct CellList {
   void spread_reach(int64_t c, std::vector<Near>& scratch);
   // The ordering of particles by cell (for memory locality).
 };
+
+template <typename T>
+void CellList::max_filter(std::vector<T>& f, int reach) const {
+  const int64_t nc = ncells();
+  std::vector<T> g(nc);
+  for (int k = 0; k < dim; ++k) {
+    const int64_t n = ncell[k];
+    if (n == 1) continue;
+    const int64_t stride = k == 0 ? 1 : (k == 1 ? ncell[0] : (int64_t)ncell[0] * ncell[1]);
+    const int64_t span = std::min<int64_t>(reach, (n - 1) / 2 + 1);
+#pragma omp parallel for schedule(static) if (nc > PARALLEL_MIN)
+    for (int64_t c = 0; c < nc; ++c) {
+      const int64_t v = (c / stride) % n, base = c - v * stride;
+      T m = f[c];
+      for (int64_t o = 1; o <= span; ++o)
+        m = std::max({m, f[base + ((v + o) % n) * stride], f[base + ((v + n - o) % n) * stride]});
+      g[c] = m;
+    }
+    f.swap(g);
+  }
+}
 
 // Minimum-image separation along each periodic axis (positions inside the box).
 // Exactly antisymmetric in i, j.

@@ -30,29 +30,6 @@ double criterion_dt(const Particles& p, int64_t i, const Config& cfg) {
   return dt;
 }
 
-namespace {
-
-// f[c] = the largest f over the 3x3x3 cells around c (periodic; an axis of one
-// or two cells is covered whole).
-void max_filter3(const CellList& cells, std::vector<int32_t>& f) {
-  const int64_t nc = cells.ncells();
-  std::vector<int32_t> g(nc);
-  for (int k = 0; k < cells.dim; ++k) {
-    const int64_t n = cells.ncell[k];
-    if (n == 1) continue;
-    const int64_t stride = k == 0 ? 1 : (k == 1 ? cells.ncell[0] : (int64_t)cells.ncell[0] * cells.ncell[1]);
-#pragma omp parallel for schedule(static) if (nc > PARALLEL_MIN)
-    for (int64_t c = 0; c < nc; ++c) {
-      const int64_t v = (c / stride) % n, base = c - v * stride;
-      const int64_t up = base + ((v + 1) % n) * stride, down = base + ((v + n - 1) % n) * stride;
-      g[c] = std::max({f[c], f[up], f[down]});
-    }
-    f.swap(g);
-  }
-}
-
-}  // namespace
-
 int64_t limit_rungs(Particles& p, const NeighbourLists& nb, const CellList& cells, const Config& cfg) {
   const int64_t n = p.size(), nc = cells.ncells();
   // A particle can be raised only if some cell its support reaches holds a rung
@@ -86,7 +63,7 @@ int64_t limit_rungs(Particles& p, const NeighbourLists& nb, const CellList& cell
       if (pass == 0) cell_h[c] = h;
     }
     around = cell_hi;
-    max_filter3(cells, around);
+    cells.max_filter(around, 1);
     int64_t raised = 0;
 #pragma omp parallel reduction(+ : raised) if (n > PARALLEL_MIN)
     {
