@@ -47,9 +47,8 @@ double cell_max(const CellList& cells, int64_t c, Keep keep, Value value) {
   return m;
 }
 
-// The cells holding a particle of `list`, each once, increasing (all of them
-// when the list is every particle).
-// when the list is every particle), in Morton order.
+// The cells holding a particle of `list`, each once, in Morton order (all of
+// them when the list is every particle).
 std::vector<int64_t> cells_of(const std::vector<uint32_t>& list, const CellList& cells) {
   if ((int64_t)list.size() == (int64_t)cells.cell_of.size()) return cells.morton;
   std::vector<uint8_t> seen(cells.ncells(), 0);
@@ -70,8 +69,8 @@ struct Block {
 
 std::vector<Block> blocks_of(const std::vector<int64_t>& todo, const CellList& cells) {
   std::vector<Block> out;
-  // Only along axes of many cells: a block two wide on an axis of few cells would
-  // make the batch walk that axis whole (the slow per-pair minimum image).
+  // Only along axes of many cells: on an axis of few cells a block two wide spans
+  // most of it, and its batch, searched by every cell of the block, nearly the box.
   int side[3];
   for (int k = 0; k < 3; ++k) side[k] = cells.ncell[k] >= 8 ? 2 : 1;
   int key[3] = {-1, -1, -1};
