@@ -35,7 +35,10 @@ target_link_libraries(_engine PRIVATE Eigen3::Eigen)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(_engine PRIVATE OpenMP::OpenMP_CXX)
 endif()
-target_compile_options(_engine PRIVATE -O3 -fno-math-errno -ffp-contract=off -Wall -Wextra -Wno-unused-parameter)
+# No FMA contraction: the same bits from the vector and the scalar loops. No
+# trapping math (the engine reads no FP exception flags): lets the compiler turn
+# the selects of the pair and kernel loops into vector blends; values unchanged.
+target_compile_options(_engine PRIVATE -O3 -fno-math-errno -fno-trapping-math -ffp-contract=off -Wall -Wextra -Wno-unused-parameter)
 # The engine is built where it runs (pip builds it from source), so it may use
 # every instruction of this CPU: the vectorised neighbour selection and kernel
 # sums gain ~20 %. Turn off to build a wheel for other machines:

@@ -164,12 +164,13 @@ struct Solver {
     double* dws = s.dw.data();
     const int64_t np = padded(s.n);
     for (int64_t c0 = 0; c0 < np; c0 += LANES) {
+#pragma omp simd
       for (int l = 0; l < LANES; ++l) {
         const int64_t c = c0 + l;
         const bool in = r2[c] < H2;  // the membership test of every list: r^2 < H^2
         const double q = in ? r[c] * iH : 1.0;
         double w, dw;
-        kernel_w_dw(KT, q, w, dw);  // zero at q >= 1
+        kernel_w_dw_select<KT>(q, w, dw);  // zero at q >= 1
         swl[l] += w;
         sdl[l] += dim * w + q * dw;
         cl[l] += in;
@@ -275,6 +276,7 @@ struct Solver {
       const double* vp = p.vpred.data();
       const int64_t np = padded(s.n);
       for (int64_t c0 = 0; c0 < np; c0 += LANES) {
+#pragma omp simd
         for (int l = 0; l < LANES; ++l) {
           const int64_t c = c0 + l;
           const uint32_t j = s.j[c];

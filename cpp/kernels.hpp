@@ -80,6 +80,56 @@ inline void kernel_w_dw(int type, double q, double& w, double& dw) {
   }
 }
 
+// kernel_w_dw without branches, for loops over many q that the compiler turns
+// into vector code (a branch stops it): each piece is computed with kernel_w_dw's
+// operations and one picked, so the values are the same bits.
+template <int KT>
+inline void kernel_w_dw_select(double q, double& w, double& dw) {
+  const double s = 1.0 - q;
+  double wq, dq;
+  if constexpr (KT == CUBIC_SPLINE) {
+    const bool inner = q < 0.5;
+    const double w_in = 1.0 - 6.0 * q * q + 6.0 * q * q * q, dw_in = 6.0 * q * (3.0 * q - 2.0);
+    const double w_out = 2.0 * s * s * s, dw_out = -6.0 * s * s;
+    wq = inner ? w_in : w_out;
+    dq = inner ? dw_in : dw_out;
+  } else if constexpr (KT == WENDLAND_C2) {
+    const double s3 = s * s * s;
+    wq = s3 * s * (1.0 + 4.0 * q);
+    dq = -20.0 * q * s3;
+  } else if constexpr (KT == WENDLAND_C4) {
+    const double s2 = s * s, s5 = s2 * s2 * s;
+    wq = s5 * s * (1.0 + 6.0 * q + 35.0 / 3.0 * q * q);
+    dq = -56.0 / 3.0 * q * (1.0 + 5.0 * q) * s5;
+  } else {
+    const double s2 = s * s, s7 = s2 * s2 * s2 * s;
+    wq = s7 * s * (1.0 + 8.0 * q + 25.0 * q * q + 32.0 * q * q * q);
+    dq = -22.0 * q * s7 * (1.0 + 7.0 * q + 16.0 * q * q);
+  }
+  const bool in = q < 1.0;
+  w = in ? wq : 0.0;
+  dw = in ? dq : 0.0;
+}
+
+// dw/dq alone, the same way (kernel_dw's operations).
+template <int KT>
+inline double kernel_dw_select(double q) {
+  const double s = 1.0 - q;
+  double dq;
+  if constexpr (KT == CUBIC_SPLINE) {
+    dq = q < 0.5 ? 6.0 * q * (3.0 * q - 2.0) : -6.0 * s * s;
+  } else if constexpr (KT == WENDLAND_C2) {
+    dq = -20.0 * q * s * s * s;
+  } else if constexpr (KT == WENDLAND_C4) {
+    const double s2 = s * s, s5 = s2 * s2 * s;
+    dq = -56.0 / 3.0 * q * (1.0 + 5.0 * q) * s5;
+  } else {
+    const double s2 = s * s, s7 = s2 * s2 * s2 * s;
+    dq = -22.0 * q * s7 * (1.0 + 7.0 * q + 16.0 * q * q);
+  }
+  return q < 1.0 ? dq : 0.0;
+}
+
 // Normalisation C_d so that the integral of C_d/H^d w(r/H) over R^d is 1.
 // Gauss-Legendre on [0,1/2] and [1/2,1] is exact for these piecewise polynomials.
 inline double kernel_norm(int type, int dim) {
