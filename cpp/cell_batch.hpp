@@ -12,9 +12,34 @@
 #if defined(__AVX512F__) && defined(__AVX512VL__)
 #include <immintrin.h>
 #define SPH_SELECT_AVX512 1
+#elif defined(__AVX2__)
+#include <immintrin.h>
+#define SPH_SELECT_AVX2 1
 #endif
 
 namespace sph {
+
+#ifdef SPH_SELECT_AVX2
+// AVX2 has no compress: for each 4-bit hit mask, the permutation that moves the
+// hit lanes to the front (of 4 doubles as 8 floats, and of 4 32-bit indices).
+struct CompressTable {
+  alignas(32) int32_t doubles[16][8];
+  alignas(16) int32_t words[16][4];
+  constexpr CompressTable() : doubles(), words() {
+    for (int m = 0; m < 16; ++m) {
+      int n = 0;
+      for (int l = 0; l < 4; ++l)
+        if (m & (1 << l)) {
+          doubles[m][2 * n] = 2 * l;
+          doubles[m][2 * n + 1] = 2 * l + 1;
+          words[m][n] = l;
+          ++n;
+        }
+    }
+  }
+};
+inline constexpr CompressTable COMPRESS{};
+#endif
 
 struct CellBatch {
   // One near cell: its slice of the arrays, its periodic shift and extent.
@@ -191,6 +216,45 @@ struct CellBatch {
       _mm256_storeu_si256((__m256i*)(out_k + n), _mm256_maskz_compress_epi32(hit, idx));
       n += __builtin_popcount((unsigned)hit);
       idx = _mm256_add_epi32(idx, eight);
+    }
+#elif defined(SPH_SELECT_AVX2)
+    if (!simd) return select_shifted_scalar(xi, R2, s, n, out_k, out_dx, out_dy, out_dz, out_r2);
+    const double* xs = x.data();
+    const double* ys = y.data();
+    const double* zs = z.data();
+    // Four at a time, the hits moved to the front by a table permutation and
+    // stored whole (the output has room): the scalar loop's operations, its bits.
+    const __m256d X0 = _mm256_set1_pd(xi[0]), Y0 = _mm256_set1_pd(xi[1]), Z0 = _mm256_set1_pd(xi[2]);
+    const __m256d SX = _mm256_set1_pd(s.shift[0]), SY = _mm256_set1_pd(s.shift[1]), SZ = _mm256_set1_pd(s.shift[2]);
+    const __m256d RR = _mm256_set1_pd(R2);
+    __m128i idx = _mm_add_epi32(_mm_set1_epi32((int)s.begin), _mm_setr_epi32(0, 1, 2, 3));
+    const __m128i four = _mm_set1_epi32(4);
+    for (int64_t k = s.begin; k < s.end; k += 4) {
+      const int64_t left = s.end - k;
+      __m256d px, py, pz;
+      int live = 0xF;
+      if (left >= 4) {
+        px = _mm256_loadu_pd(xs + k); py = _mm256_loadu_pd(ys + k); pz = _mm256_loadu_pd(zs + k);
+      } else {
+        live = (1 << left) - 1;
+        const __m256i lanes = _mm256_cmpgt_epi64(_mm256_set1_epi64x(left), _mm256_setr_epi64x(0, 1, 2, 3));
+        px = _mm256_maskload_pd(xs + k, lanes); py = _mm256_maskload_pd(ys + k, lanes); pz = _mm256_maskload_pd(zs + k, lanes);
+      }
+      const __m256d dx = _mm256_sub_pd(_mm256_sub_pd(X0, px), SX);
+      const __m256d dy = _mm256_sub_pd(_mm256_sub_pd(Y0, py), SY);
+      const __m256d dz = _mm256_sub_pd(_mm256_sub_pd(Z0, pz), SZ);
+      const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                                       _mm256_mul_pd(dz, dz));
+      const int hit = _mm256_movemask_pd(_mm256_cmp_pd(r2, RR, _CMP_LT_OQ)) & live;
+      const __m256i perm = _mm256_load_si256((const __m256i*)COMPRESS.doubles[hit]);
+      auto put = [&](double* out, __m256d v) {
+        _mm256_storeu_pd(out + n, _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), perm)));
+      };
+      put(out_dx, dx); put(out_dy, dy); put(out_dz, dz); put(out_r2, r2);
+      const __m128i wperm = _mm_load_si128((const __m128i*)COMPRESS.words[hit]);
+      _mm_storeu_si128((__m128i*)(out_k + n), _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(idx), wperm)));
+      n += __builtin_popcount((unsigned)hit);
+      idx = _mm_add_epi32(idx, four);
     }
 #else
     n = select_shifted_scalar(xi, R2, s, n, out_k, out_dx, out_dy, out_dz, out_r2);
