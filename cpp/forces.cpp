@@ -7,6 +7,7 @@
 
 #include "neighbours.hpp"
 #include "pairs_avx512.hpp"
+#include "pairs_lanes.hpp"
 
 namespace sph {
 
@@ -36,8 +37,9 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
   const ForceRecord* rec = scratch.records.data();
   int* max_nb_rung = scratch.max_nb_rung.data();
   int64_t interactions = 0, updates = 0;
-#ifdef SPH_PAIRS_AVX512
   const bool simd = cfg.simd;
+#ifndef SPH_PAIRS_AVX512
+  const PairSumsFn<KT> pair_sums = pair_sums_for<KT>(s);
 #endif
 #pragma omp parallel reduction(+ : interactions, updates) if (nactive > PARALLEL_MIN)
   {
@@ -51,7 +53,6 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
     double max_signal = (1.0 + 0.6 * cfg.alpha) * a.c;
     int nb_rung = 0;
     int64_t count = 0;
-#ifdef SPH_PAIRS_AVX512
     if (simd) {
       // Every j with r < max(H_i, H_j): i's gather list (itself included: r = 0
       // adds nothing) and the j that see i, padded with i to whole lanes.
@@ -59,6 +60,7 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
       nbrs.assign(own.begin(), own.end());
       nbrs.insert(nbrs.end(), nb.scatter.begin() + s0, nb.scatter.begin() + s1);
       while (nbrs.size() % 8) nbrs.push_back((uint32_t)i);
+#ifdef SPH_PAIRS_AVX512
       PairLanes lanes(max_signal);
       for (size_t c = 0; c < nbrs.size(); c += 8)
         interact8<KT>(a, &rec[0].x[0], nbrs.data() + c, p.rung.data(), cfg.box, s, lanes);
@@ -68,9 +70,18 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
       du = sum8(lanes.du);
       max_signal = max8(lanes.signal);
       nb_rung = max8(lanes.rung);
+#else
+      LanePairSums lanes(max_signal);
+      pair_sums(a, rec, nbrs.data(), (int64_t)nbrs.size(), p.rung.data(), cfg.box, s, lanes);
+      ax = LanePairSums::sum(lanes.ax);
+      ay = LanePairSums::sum(lanes.ay);
+      az = LanePairSums::sum(lanes.az);
+      du = LanePairSums::sum(lanes.du);
+      max_signal = LanePairSums::max(lanes.signal);
+      nb_rung = LanePairSums::max(lanes.rung);
+#endif
       count = lanes.count;
     }
-#endif
     auto pair = [&](uint32_t j) {
       const ForceRecord& b = rec[j];
       double d[3];
@@ -86,10 +97,7 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
       nb_rung = std::max(nb_rung, (int)p.rung[j]);
       ++count;
     };
-#ifdef SPH_PAIRS_AVX512
-    if (!simd)
-#endif
-    {
+    if (!simd) {
       for (uint32_t j : nb.gather(i))
         if (j != i) pair(j);
       for (int64_t k = s0; k < s1; ++k) pair(nb.scatter[k]);

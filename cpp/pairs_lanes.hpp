@@ -1,0 +1,154 @@
+// Eight pair interactions at once as a loop over lanes that the compiler turns
+// into vector code for the CPU it builds for (AVX2, or SSE2 without
+// -march=native): the force pass's Config::simd path where there is no AVX-512.
+// The operations and their order are those of the AVX-512 interact8
+// (pairs_avx512.hpp), so both give the same bits; the scalar interact()
+// (sph_iact.hpp) stays the reference the tests compare with.
+#pragma once
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "kernels.hpp"
+#include "sph_iact.hpp"
+
+namespace sph {
+
+// Running sums of one particle's force loop, one lane per neighbour slot.
+struct LanePairSums {
+  static constexpr int N = 8;
+  double ax[N] = {}, ay[N] = {}, az[N] = {}, du[N] = {}, signal[N];
+  int32_t rung[N] = {};
+  int64_t count = 0;
+  explicit LanePairSums(double self_signal) {
+    for (int l = 0; l < N; ++l) signal[l] = self_signal;
+  }
+  // Lane sums and maxima in sum8's fixed order (lane 0 first).
+  static double sum(const double* v) { return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7])); }
+  template <typename T>
+  static T max(const T* v) {
+    T m = v[0];
+    for (int l = 1; l < N; ++l) m = std::max(m, v[l]);
+    return m;
+  }
+};
+
+// Minimum image along one axis, as separation() does it.
+inline double wrap_axis(double d, double L) {
+  const double half = 0.5 * L;
+  return d > half ? d - L : (d < -half ? d + L : d);
+}
+
+// Settings that change the pair equations, as template flags: with them fixed
+// the lane loop has no branch left (a branch keeps the compiler from vectorising).
+enum PairFlags { PAIR_BALSARA = 1, PAIR_ISENTROPIC = 2, PAIR_CONDUCTIVITY = 4, PAIR_OWN_SIGNAL = 8 };
+
+inline int pair_flags(const PairSettings& s) {
+  return (s.balsara ? PAIR_BALSARA : 0) | (s.isentropic ? PAIR_ISENTROPIC : 0) |
+         (s.conductivity > 0 ? PAIR_CONDUCTIVITY : 0) | (s.own_signal ? PAIR_OWN_SIGNAL : 0);
+}
+
+// Particle a with its neighbours j[0..n) (n a multiple of 8), eight at a time.
+// Lanes with r = 0 (a itself, padding, coincident particles) add nothing.
+template <int KT, int F>
+void pair_sums_lanes(const ForceRecord& a, const ForceRecord* rec, const uint32_t* j, int64_t n, const int32_t* rung,
+                     const double* box, const PairSettings& s, LanePairSums& out) {
+  constexpr int N = LanePairSums::N;
+  const double L0 = box[0], L1 = box[1], L2 = box[2];
+  const double alpha = s.alpha, beta = s.beta, conductivity = s.conductivity;
+  // Local copies, which the compiler keeps in registers (out could alias rec).
+  double ax[N], ay[N], az[N], dus[N], sig[N];
+  int32_t rg[N];
+  for (int l = 0; l < N; ++l) {
+    ax[l] = out.ax[l]; ay[l] = out.ay[l]; az[l] = out.az[l]; dus[l] = out.du[l];
+    sig[l] = out.signal[l]; rg[l] = out.rung[l];
+  }
+  // i's fields as scalars; j's copied, a chunk of neighbours at a time, from
+  // their records into one array per field, which the lane loop reads as
+  // vectors (GCC does not gather from the 16-double records for AVX2).
+  const double xi = a.x[0], yi = a.x[1], zi = a.x[2], vxi = a.v[0], vyi = a.v[1], vzi = a.v[2];
+  const double Hi = a.H, iHi = a.iH, gradCi = a.gradC, Ai = a.A, ci = a.c, rhoi = a.rho;
+  const double balsarai = a.balsara, Pi = a.P, ui = a.u;
+  enum { X, Y, Z, VX, VY, VZ, M, RHO, H, IH, GRADC, A, C, U, P, BALSARA, FIELDS };
+  constexpr int CHUNK = 64;
+  alignas(32) double f[FIELDS][CHUNK];
+  alignas(32) int32_t rj[CHUNK];
+  int64_t count = 0;
+  for (int64_t b0 = 0; b0 < n; b0 += CHUNK) {
+    const int m = (int)std::min<int64_t>(CHUNK, n - b0);
+    for (int c = 0; c < m; ++c) {
+      const double* rc = &rec[j[b0 + c]].x[0];
+      for (int k = 0; k < FIELDS; ++k) f[k][c] = rc[k];
+      rj[c] = rung[j[b0 + c]];
+    }
+    for (int c0 = 0; c0 < m; c0 += N) {
+#pragma omp simd reduction(+ : count)
+      for (int l = 0; l < N; ++l) {
+        const int c = c0 + l;
+        const double dx = wrap_axis(xi - f[X][c], L0);
+        const double dy = wrap_axis(yi - f[Y][c], L1);
+        const double dz = wrap_axis(zi - f[Z][c], L2);
+        const double r0 = std::sqrt(dx * dx + dy * dy + dz * dz);
+        const bool pair = r0 > 0.0;
+        const double r = pair ? r0 : 1.0;  // finite where no pair, then dropped
+        const double ir = 1.0 / r;
+        // Kernel gradients of both supports.
+        const double dwi = kernel_dw_select<KT>(r * iHi);
+        const double gi = r < Hi ? gradCi * dwi * ir : 0.0;
+        const double dwj = kernel_dw_select<KT>(r * f[IH][c]);
+        const double gj = r < f[H][c] ? f[GRADC][c] * dwj * ir : 0.0;
+        const double gbar = 0.5 * (gi + gj);
+        const double vdotr = (vxi - f[VX][c]) * dx + (vyi - f[VY][c]) * dy + (vzi - f[VZ][c]) * dz;
+        // Monaghan viscosity with pkdgrav3's h-bar = (fBall_i + fBall_j) / 4 and eps = 0.01.
+        const double hbar = 0.25 * (Hi + f[H][c]);
+        const double den = r * r + 0.01 * hbar * hbar;
+        const double mu = vdotr < 0.0 ? hbar * vdotr / den : 0.0;
+        const double cbar = 0.5 * (ci + f[C][c]);
+        const double rhobar = 0.5 * (rhoi + f[RHO][c]);
+        double visc = (-alpha * cbar * mu + beta * mu * mu) / rhobar;
+        if constexpr ((F & PAIR_BALSARA) != 0) visc = visc * (0.5 * (balsarai + f[BALSARA][c]));
+        const double coef = (0.0 - f[M][c]) * (Ai * gi + f[A][c] * gj + visc * gbar);
+        ax[l] = pair ? ax[l] + coef * dx : ax[l];
+        ay[l] = pair ? ay[l] + coef * dy : ay[l];
+        az[l] = pair ? az[l] + coef * dz : az[l];
+        // Energy: viscous heating, P dV when not isentropic, conductivity.
+        double du = 0.5 * f[M][c] * visc * vdotr * gbar;
+        if constexpr ((F & PAIR_ISENTROPIC) == 0) du = du + f[M][c] * Ai * vdotr * gi;
+        if constexpr ((F & PAIR_CONDUCTIVITY) != 0) {
+          const double dP = Pi - f[P][c];
+          const double vsig = std::sqrt(std::max(dP, 0.0 - dP) / rhobar);
+          const double du_u = (ui - f[U][c]) / rhobar;
+          du = du + f[M][c] * conductivity * vsig * du_u * (gbar * r);
+        }
+        dus[l] = pair ? dus[l] + du : dus[l];
+        const double csig = (F & PAIR_OWN_SIGNAL) != 0 ? ci : std::max(ci, f[C][c]);
+        const double signal = (1.0 + 0.6 * alpha) * csig - 0.6 * beta * mu;
+        sig[l] = pair ? std::max(sig[l], signal) : sig[l];
+        rg[l] = pair ? std::max(rg[l], rj[c]) : rg[l];
+        count += pair;
+      }
+    }
+  }
+  for (int l = 0; l < N; ++l) {
+    out.ax[l] = ax[l]; out.ay[l] = ay[l]; out.az[l] = az[l]; out.du[l] = dus[l];
+    out.signal[l] = sig[l]; out.rung[l] = rg[l];
+  }
+  out.count += count;
+}
+
+template <int KT>
+using PairSumsFn = void (*)(const ForceRecord&, const ForceRecord*, const uint32_t*, int64_t, const int32_t*,
+                            const double*, const PairSettings&, LanePairSums&);
+
+// The loop for these settings, chosen once per force pass.
+template <int KT>
+PairSumsFn<KT> pair_sums_for(const PairSettings& s) {
+  static constexpr PairSumsFn<KT> table[16] = {
+      pair_sums_lanes<KT, 0>,  pair_sums_lanes<KT, 1>,  pair_sums_lanes<KT, 2>,  pair_sums_lanes<KT, 3>,
+      pair_sums_lanes<KT, 4>,  pair_sums_lanes<KT, 5>,  pair_sums_lanes<KT, 6>,  pair_sums_lanes<KT, 7>,
+      pair_sums_lanes<KT, 8>,  pair_sums_lanes<KT, 9>,  pair_sums_lanes<KT, 10>, pair_sums_lanes<KT, 11>,
+      pair_sums_lanes<KT, 12>, pair_sums_lanes<KT, 13>, pair_sums_lanes<KT, 14>, pair_sums_lanes<KT, 15>};
+  return table[pair_flags(s)];
+}
+
+}  // namespace sph
