@@ -189,6 +189,7 @@ struct Solver {
              std::string& failure) const {
     const int dim = cfg.dim;
     const double Ns = cfg.n_smooth;
+    const double H_marked = p.fball[i];  // the support mark_density_needs searched with
     double H = std::min(p.fball[i], H_cap);
     // Supports change little between steps: gather a little beyond, regather if H grows past it.
     gather(i, std::min(1.1 * H, H_cap), s);
@@ -264,6 +265,11 @@ struct Solver {
         m += s.r2[c] < H2;
       }
       arena.resize(start + m);
+      // Only an active particle's list grown past the marked support can hold
+      // particles outside density_list (the marking tests r^2 < H^2 as the list does).
+      if (H > H_marked && p.active[i])
+        for (int64_t c = 0; c < m; ++c)
+          if (!p.needs_density[out[c]]) nb.unmarked[t].push_back(out[c]);
       nb.list_start[i] = start;
       nb.list_size[i] = (uint32_t)m;
       nb.list_owner[i] = (uint16_t)t;

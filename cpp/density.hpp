@@ -23,7 +23,9 @@ struct DensityResult {
 
 // Solves H (fball), rho, Omega, div v, |curl v| for every particle with
 // needs_density set, then P and c from the predicted thermal variable; their
-// gather lists (every j with r_ij < H_i) go into nb.
+// gather lists (every j with r_ij < H_i) go into nb, and into nb.unmarked the
+// entries of active particles' lists without needs_density (a support grown past
+// the one mark_density_needs searched with).
 DensityResult compute_density(Particles& p, NeighbourLists& nb, const CellList& cells, const Kernel& K, const Config& cfg,
                               const IdealGas& eos);
 

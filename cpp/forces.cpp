@@ -184,6 +184,11 @@ ForceResult compute_forces(Particles& p, NeighbourLists& nb, const Kernel& K, co
   const int64_t nlist = (int64_t)p.density_list.size();
 #pragma omp parallel for schedule(static) if (nlist > PARALLEL_MIN)
   for (int64_t q = 0; q < nlist; ++q) rec[p.density_list[q]] = record_of(p, K, p.density_list[q]);
+  // And of the few particles a grown support took in beyond the marked ones: else
+  // their records are whatever an earlier pass left (old positions, or none at all
+  // in an engine restored from a checkpoint).
+  for (const auto& u : nb.unmarked)
+    for (uint32_t j : u) rec[j] = record_of(p, K, j);
   switch (K.type) {  // the kernel type a constant in the pair loop
     case CUBIC_SPLINE: return force_loop<CUBIC_SPLINE>(p, nb, cfg, eos, scratch);
     case WENDLAND_C2: return force_loop<WENDLAND_C2>(p, nb, cfg, eos, scratch);

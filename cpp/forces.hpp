@@ -32,7 +32,8 @@ struct ForceScratch {
 void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, ForceScratch& scratch);
 
 // Fills acc, dent, dt_courant, dt_accel of active particles and scratch.max_nb_rung
-// (reads only particles with needs_density set: the active ones and their neighbours).
+// (reads only particles with needs_density set, the active ones and their neighbours,
+// and those of nb.unmarked: the records of no others are current).
 ForceResult compute_forces(Particles& p, NeighbourLists& nb, const Kernel& K, const Config& cfg,
                            const IdealGas& eos, ForceScratch& scratch);
 

@@ -122,6 +122,7 @@ void Particles::copy_from(const Particles& o) {
 
 void NeighbourLists::resize(int64_t n) {
   arena.assign(1, {});
+  unmarked.assign(1, {});
   list_start.assign(n, 0);
   list_size.assign(n, 0);
   list_owner.assign(n, 0);
@@ -133,7 +134,9 @@ void NeighbourLists::resize(int64_t n) {
 
 void NeighbourLists::start_lists(int threads) {
   if ((int)arena.size() < threads) arena.resize(threads);
+  if ((int)unmarked.size() < threads) unmarked.resize(threads);
   for (auto& a : arena) a.clear();
+  for (auto& u : unmarked) u.clear();
 }
 
 void NeighbourLists::permute(const std::vector<int64_t>& perm) {
@@ -146,6 +149,8 @@ void NeighbourLists::permute(const std::vector<int64_t>& perm) {
 #pragma omp parallel for schedule(static) if (m > PARALLEL_MIN)
     for (int64_t k = 0; k < m; ++k) a[k] = new_index[a[k]];
   }
+  for (auto& u : unmarked)
+    for (uint32_t& j : u) j = new_index[j];
   auto follow = [&](auto& v) {
     auto old = v;
     for (size_t k = 0; k < perm.size(); ++k) v[k] = old[perm[k]];

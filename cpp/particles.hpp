@@ -69,7 +69,12 @@ struct NeighbourLists {
     const uint32_t* a = arena[list_owner[i]].data() + list_start[i];
     return {a, a + list_size[i]};
   }
-  // Empty the arenas for a density pass of `threads` threads (capacity kept).
+  // Entries of the active particles' lists outside density_list, per thread of
+  // the density pass: a support that grew in its solve past the fBall
+  // mark_density_needs searched with takes in particles that pass did not mark.
+  // The force pass reads them too, so their records must be written as well.
+  std::vector<std::vector<uint32_t>> unmarked;
+  // Empty the arenas (and unmarked) for a density pass of `threads` threads (capacity kept).
   void start_lists(int threads);
   // scatter of the k-th active particle: scatter[scatter_start[k] .. scatter_start[k + 1]);
   // scatter_slot[i] = k for active i (other entries are stale).

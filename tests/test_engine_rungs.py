@@ -94,10 +94,13 @@ def test_restart_from_checkpoint_arrays_is_bit_identical_in_3d():
     continued_equals_whole(pos, vel, mass, u, cfg)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known, open: in this run the continued engine drifts from the uninterrupted one at 1e-5 from "
-    "its first step; the rungs agree, and without the limiter's wake-ups the runs are identical"))
 def test_restart_with_wake_ups_is_bit_identical_in_3d():
+    """Bit for bit with the limiter's wake-ups, in a run whose supports grow in the
+    density solve of partial substeps past the fBall the marking searched with: the
+    active particles' lists then hold a few particles outside density_list, whose force
+    records were not rewritten, so the force pass read whatever an earlier pass left
+    (old positions in the whole run, none at all after the restore) and this run
+    drifted at 1e-5 from the first continued step."""
     box = (1.0, 1.0, 1.0)
     cfg = EngineConfig(dim=3, box=box, kernel=0, n_smooth=32.0, alpha=1.0, beta=2.0, threads=2)
     pos, vel, mass, u = hot_spot_gas(5, 5000, box)
