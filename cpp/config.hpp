@@ -1,6 +1,7 @@
 // Run-time settings of the engine, named after the pkdgrav3 parameters they mirror.
 #pragma once
 #include <limits>
+#include <vector>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -26,6 +27,13 @@ inline int thread_index() {
   return 0;
 #endif
 }
+
+// A vector alone on its cache line, for the per-thread vectors that threads
+// append to side by side: packed, their headers share a line, and every append
+// by one thread evicts the other's copy (false sharing; the density pass's list
+// arenas paid this on every particle).
+template <typename T>
+struct alignas(64) ThreadVector : std::vector<T> {};
 
 struct Config {
   int dim = 3;                 // iSphDimension

@@ -378,7 +378,7 @@ void mark_density_needs(Particles& p, const CellList& cells) {
   if (!from_active) todo = cells.morton;
   const int64_t ntodo = (int64_t)todo.size();
   const double* fball = p.fball.data();
-  std::vector<std::vector<uint32_t>> marked;  // per thread, from_active
+  std::vector<ThreadVector<uint32_t>> marked;  // per thread, from_active
 #pragma omp parallel if (n > PARALLEL_MIN)
   {
     const int nt = thread_count(), tid = thread_index();

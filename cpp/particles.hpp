@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "config.hpp"
+
 namespace sph {
 
 using Vec3Array = Eigen::Array<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
@@ -53,7 +55,7 @@ struct NeighbourLists {
   // heap block per particle scattered them over the heap as the run went on.
   // A density pass starts the arenas afresh: the lists of particles it does not
   // solve are gone, and no pass reads them before the next one writes them.
-  std::vector<std::vector<uint32_t>> arena;
+  std::vector<ThreadVector<uint32_t>> arena;
   std::vector<int64_t> list_start;  // into arena[list_owner[i]]
   std::vector<uint32_t> list_size;
   std::vector<uint16_t> list_owner;
@@ -73,7 +75,7 @@ struct NeighbourLists {
   // the density pass: a support that grew in its solve past the fBall
   // mark_density_needs searched with takes in particles that pass did not mark.
   // The force pass reads them too, so their records must be written as well.
-  std::vector<std::vector<uint32_t>> unmarked;
+  std::vector<ThreadVector<uint32_t>> unmarked;
   // Empty the arenas (and unmarked) for a density pass of `threads` threads (capacity kept).
   void start_lists(int threads);
   // scatter of the k-th active particle: scatter[scatter_start[k] .. scatter_start[k + 1]);

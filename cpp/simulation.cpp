@@ -336,7 +336,7 @@ void Simulation::open_and_drift(const std::vector<int64_t>& t_start, const std::
   int bad_axis = 0;
   double vmax2 = 0.0;
   int64_t first = shortest, last = longest;
-  std::vector<std::vector<uint32_t>> active_parts;
+  std::vector<ThreadVector<uint32_t>> active_parts;
 #pragma omp parallel if (n > PARALLEL_MIN)
   {
 #pragma omp single
