@@ -45,6 +45,7 @@ struct CellBatch {
   // One near cell: its slice of the arrays, its periodic shift and extent.
   struct Segment {
     int64_t begin, end;
+    int64_t slab[CellList::XBINS + 1];  // where each x slab of the cell starts (slab[XBINS] = end)
     double shift[3];
     double lo[3], hi[3];
   };
@@ -110,24 +111,29 @@ struct CellBatch {
       const bool whole = std::sqrt(far2) + skin < keep * (1.0 - 1e-12);
       bool test[3];
       for (int k = 0; k < 3; ++k) test[k] = k < cells.dim;
-      for (int64_t q = b; q < e; ++q) {
-        const int64_t pj = cells.index[q];
-        const double px = pos(pj, 0), py = pos(pj, 1), pz = pos(pj, 2);
-        bool keep = true;
-        if (!whole) {
-          const double pk[3] = {px, py, pz};
-          double g2 = 0.0;
-          for (int k = 0; k < 3; ++k) {
-            const double xk = pk[k] + nc.shift[k];
-            const double g = !test[k] ? 0.0 : (xk < clo[k] ? clo[k] - xk : (xk > chi[k] ? xk - chi[k] : 0.0));
-            g2 += g * g;
+      const int64_t* slab_start = &cells.sub_start[nc.cell * CellList::XBINS];
+      for (int sb = 0; sb < CellList::XBINS; ++sb) {
+        s.slab[sb] = n;
+        for (int64_t q = slab_start[sb]; q < slab_start[sb + 1]; ++q) {
+          const int64_t pj = cells.index[q];
+          const double px = pos(pj, 0), py = pos(pj, 1), pz = pos(pj, 2);
+          bool keep = true;
+          if (!whole) {
+            const double pk[3] = {px, py, pz};
+            double g2 = 0.0;
+            for (int k = 0; k < 3; ++k) {
+              const double xk = pk[k] + nc.shift[k];
+              const double g = !test[k] ? 0.0 : (xk < clo[k] ? clo[k] - xk : (xk > chi[k] ? xk - chi[k] : 0.0));
+              g2 += g * g;
+            }
+            keep = g2 < keep2;
           }
-          keep = g2 < keep2;
+          j[n] = (uint32_t)pj; x[n] = px; y[n] = py; z[n] = pz;
+          if (fball) h[n] = fball[pj];
+          n += keep;
         }
-        j[n] = (uint32_t)pj; x[n] = px; y[n] = py; z[n] = pz;
-        if (fball) h[n] = fball[pj];
-        n += keep;
       }
+      s.slab[CellList::XBINS] = n;
       s.end = n;
       if (s.end == s.begin) continue;
       for (int k = 0; k < 3; ++k) { s.shift[k] = nc.shift[k]; s.lo[k] = nc.lo[k]; s.hi[k] = nc.hi[k]; }
@@ -175,7 +181,15 @@ struct CellBatch {
         gap2 += g * g;
       }
       if (gap2 >= reach * reach) continue;
-      n = select_shifted(xi, R2, s, n, out_k, out_dx, out_dy, out_dz, out_r2, simd);
+      // Only the x slabs within reach: a particle's x is within skin of its slab
+      // at the build (a hair more for the rounding of the shifted frame).
+      const double bw = (s.hi[0] - s.lo[0]) / CellList::XBINS, pad = reach + 1e-9 * bw;
+      const int last = CellList::XBINS - 1;
+      const int b0 = std::min(std::max((int)std::floor((xi[0] - pad - s.lo[0]) / bw), 0), last);
+      const int b1 = std::min(std::max((int)std::floor((xi[0] + pad - s.lo[0]) / bw), 0), last);
+      const int64_t begin = s.slab[b0], end = s.slab[b1 + 1];
+      if (begin == end) continue;
+      n = select_shifted(xi, R2, s, begin, end, n, out_k, out_dx, out_dy, out_dz, out_r2, simd);
     }
     return n;
   }
@@ -184,10 +198,11 @@ struct CellBatch {
   mutable std::vector<double> r2_all;  // scratch of select()
 
   // The hits of one segment (the image at its shift), appended at n; the output arrays have room for 8 more than the batch.
-  int64_t select_shifted(const double* xi, double R2, const Segment& s, int64_t n, uint32_t* out_k, double* out_dx,
-                         double* out_dy, double* out_dz, double* out_r2, bool simd) const {
+  int64_t select_shifted(const double* xi, double R2, const Segment& s, int64_t begin, int64_t end, int64_t n,
+                         uint32_t* out_k, double* out_dx, double* out_dy, double* out_dz, double* out_r2,
+                         bool simd) const {
 #ifdef SPH_SELECT_AVX512
-    if (!simd) return select_shifted_scalar(xi, R2, s, n, out_k, out_dx, out_dy, out_dz, out_r2);
+    if (!simd) return select_shifted_scalar(xi, R2, s, begin, end, n, out_k, out_dx, out_dy, out_dz, out_r2);
     const double x0 = xi[0], y0 = xi[1], z0 = xi[2];
     const double sx = s.shift[0], sy = s.shift[1], sz = s.shift[2];
     const double* xs = x.data();
@@ -198,10 +213,10 @@ struct CellBatch {
     const __m512d X0 = _mm512_set1_pd(x0), Y0 = _mm512_set1_pd(y0), Z0 = _mm512_set1_pd(z0);
     const __m512d SX = _mm512_set1_pd(sx), SY = _mm512_set1_pd(sy), SZ = _mm512_set1_pd(sz);
     const __m512d RR = _mm512_set1_pd(R2);
-    __m256i idx = _mm256_add_epi32(_mm256_set1_epi32((int)s.begin), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+    __m256i idx = _mm256_add_epi32(_mm256_set1_epi32((int)begin), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
     const __m256i eight = _mm256_set1_epi32(8);
-    for (int64_t k = s.begin; k < s.end; k += 8) {
-      const int64_t left = s.end - k;
+    for (int64_t k = begin; k < end; k += 8) {
+      const int64_t left = end - k;
       const __mmask8 live = left >= 8 ? (__mmask8)0xFF : (__mmask8)((1u << left) - 1);
       const __m512d dx = _mm512_sub_pd(_mm512_sub_pd(X0, _mm512_maskz_loadu_pd(live, xs + k)), SX);
       const __m512d dy = _mm512_sub_pd(_mm512_sub_pd(Y0, _mm512_maskz_loadu_pd(live, ys + k)), SY);
@@ -218,7 +233,7 @@ struct CellBatch {
       idx = _mm256_add_epi32(idx, eight);
     }
 #elif defined(SPH_SELECT_AVX2)
-    if (!simd) return select_shifted_scalar(xi, R2, s, n, out_k, out_dx, out_dy, out_dz, out_r2);
+    if (!simd) return select_shifted_scalar(xi, R2, s, begin, end, n, out_k, out_dx, out_dy, out_dz, out_r2);
     const double* xs = x.data();
     const double* ys = y.data();
     const double* zs = z.data();
@@ -227,10 +242,10 @@ struct CellBatch {
     const __m256d X0 = _mm256_set1_pd(xi[0]), Y0 = _mm256_set1_pd(xi[1]), Z0 = _mm256_set1_pd(xi[2]);
     const __m256d SX = _mm256_set1_pd(s.shift[0]), SY = _mm256_set1_pd(s.shift[1]), SZ = _mm256_set1_pd(s.shift[2]);
     const __m256d RR = _mm256_set1_pd(R2);
-    __m128i idx = _mm_add_epi32(_mm_set1_epi32((int)s.begin), _mm_setr_epi32(0, 1, 2, 3));
+    __m128i idx = _mm_add_epi32(_mm_set1_epi32((int)begin), _mm_setr_epi32(0, 1, 2, 3));
     const __m128i four = _mm_set1_epi32(4);
-    for (int64_t k = s.begin; k < s.end; k += 4) {
-      const int64_t left = s.end - k;
+    for (int64_t k = begin; k < end; k += 4) {
+      const int64_t left = end - k;
       __m256d px, py, pz;
       int live = 0xF;
       if (left >= 4) {
@@ -257,13 +272,13 @@ struct CellBatch {
       idx = _mm_add_epi32(idx, four);
     }
 #else
-    n = select_shifted_scalar(xi, R2, s, n, out_k, out_dx, out_dy, out_dz, out_r2);
+    n = select_shifted_scalar(xi, R2, s, begin, end, n, out_k, out_dx, out_dy, out_dz, out_r2);
 #endif
     return n;
   }
 
-  int64_t select_shifted_scalar(const double* xi, double R2, const Segment& s, int64_t n, uint32_t* out_k,
-                                double* out_dx, double* out_dy, double* out_dz, double* out_r2) const {
+  int64_t select_shifted_scalar(const double* xi, double R2, const Segment& s, int64_t begin, int64_t end, int64_t n,
+                                uint32_t* out_k, double* out_dx, double* out_dy, double* out_dz, double* out_r2) const {
     const double x0 = xi[0], y0 = xi[1], z0 = xi[2];
     const double sx = s.shift[0], sy = s.shift[1], sz = s.shift[2];
     const double* xs = x.data();
@@ -273,11 +288,11 @@ struct CellBatch {
     double* r2s = r2_all.data();
     const int64_t first = n;
     // Distances in a loop the compiler vectorises, then the hits picked out.
-    for (int64_t k = s.begin; k < s.end; ++k) {
+    for (int64_t k = begin; k < end; ++k) {
       const double dx = (x0 - xs[k]) - sx, dy = (y0 - ys[k]) - sy, dz = (z0 - zs[k]) - sz;
       r2s[k] = dx * dx + dy * dy + dz * dz;  // = norm2(d)
     }
-    for (int64_t k = s.begin; k < s.end; ++k) {
+    for (int64_t k = begin; k < end; ++k) {
       out_k[n] = (uint32_t)k;
       out_r2[n] = r2s[k];
       n += (r2s[k] < R2);

@@ -65,18 +65,25 @@ void CellList::build(const Vec3Array& pos, int dim_, const double* box_, double 
     for (int k = 0; k < 3; ++k) morton_shape[k] = ncell[k];
   }
   cell_of.resize(n);
-  start.assign(nc + 1, 0);
+  // Sorted by (cell, x slab), each group in particle order (a counting sort).
+  std::vector<uint8_t> slab(n);
 #pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
   for (int64_t i = 0; i < n; ++i) {
     int c[3];
     coords_of(&pos(i, 0), c);
     cell_of[i] = cell_index(c[0], c[1], c[2]);
+    const double t = (pos(i, 0) / box[0] + 0.5) * ncell[0];  // coords_of's cell coordinate along x
+    slab[i] = (uint8_t)std::min(std::max((int)((t - std::floor(t)) * XBINS), 0), XBINS - 1);
   }
-  for (int64_t i = 0; i < n; ++i) start[cell_of[i] + 1]++;
-  for (int64_t c = 0; c < nc; ++c) start[c + 1] += start[c];
+  const int64_t nsub = nc * XBINS;
+  sub_start.assign(nsub + 1, 0);
+  for (int64_t i = 0; i < n; ++i) sub_start[cell_of[i] * XBINS + slab[i] + 1]++;
+  for (int64_t b = 0; b < nsub; ++b) sub_start[b + 1] += sub_start[b];
   index.resize(n);
-  std::vector<int64_t> fill(start.begin(), start.end() - 1);
-  for (int64_t i = 0; i < n; ++i) index[fill[cell_of[i]]++] = i;
+  std::vector<int64_t> fill(sub_start.begin(), sub_start.end() - 1);
+  for (int64_t i = 0; i < n; ++i) index[fill[cell_of[i] * XBINS + slab[i]]++] = i;
+  start.resize(nc + 1);
+  for (int64_t c = 0; c <= nc; ++c) start[c] = sub_start[c * XBINS];
 }
 
 std::vector<int64_t> CellList::order() const {

@@ -22,6 +22,11 @@ struct CellList {
   double width[3] = {1, 1, 1};
   std::vector<int64_t> start;  // first slot of each cell in `index` (size ncells + 1)
   std::vector<int64_t> index;  // particle indices grouped by cell
+  // Within a cell the particles are grouped into XBINS slabs along x by their x
+  // at the build: sub_start[c * XBINS + b] is the first slot of slab b of cell c
+  // (size ncells * XBINS + 1), so a search skips the slabs out of its x reach.
+  static constexpr int XBINS = 4;
+  std::vector<int64_t> sub_start;
   std::vector<int64_t> cell_of;
   std::vector<double> hmax;   // largest fBall in each cell
   std::vector<double> reach;  // largest fBall of any cell whose supports can touch this cell
