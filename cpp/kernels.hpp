@@ -32,57 +32,9 @@ inline double kernel_w(int type, double q) {
   }
 }
 
-// dw/dq for 0 <= q < 1.
-inline double kernel_dw(int type, double q) {
-  if (q >= 1.0) return 0.0;
-  const double s = 1.0 - q;
-  switch (type) {
-    case CUBIC_SPLINE:
-      return q < 0.5 ? 6.0 * q * (3.0 * q - 2.0) : -6.0 * s * s;
-    case WENDLAND_C2:
-      return -20.0 * q * s * s * s;
-    case WENDLAND_C4: {
-      const double s2 = s * s, s5 = s2 * s2 * s;
-      return -56.0 / 3.0 * q * (1.0 + 5.0 * q) * s5;
-    }
-    default: {
-      const double s2 = s * s, s7 = s2 * s2 * s2 * s;
-      return -22.0 * q * s7 * (1.0 + 7.0 * q + 16.0 * q * q);
-    }
-  }
-}
-
-// w(q) and dw/dq together (one branch on the kernel type).
-inline void kernel_w_dw(int type, double q, double& w, double& dw) {
-  if (q >= 1.0) { w = dw = 0.0; return; }
-  const double s = 1.0 - q;
-  switch (type) {
-    case CUBIC_SPLINE:
-      if (q < 0.5) { w = 1.0 - 6.0 * q * q + 6.0 * q * q * q; dw = 6.0 * q * (3.0 * q - 2.0); }
-      else { w = 2.0 * s * s * s; dw = -6.0 * s * s; }
-      return;
-    case WENDLAND_C2: {
-      const double s3 = s * s * s;
-      w = s3 * s * (1.0 + 4.0 * q); dw = -20.0 * q * s3;
-      return;
-    }
-    case WENDLAND_C4: {
-      const double s2 = s * s, s5 = s2 * s2 * s;
-      w = s5 * s * (1.0 + 6.0 * q + 35.0 / 3.0 * q * q); dw = -56.0 / 3.0 * q * (1.0 + 5.0 * q) * s5;
-      return;
-    }
-    default: {
-      const double s2 = s * s, s7 = s2 * s2 * s2 * s;
-      w = s7 * s * (1.0 + 8.0 * q + 25.0 * q * q + 32.0 * q * q * q);
-      dw = -22.0 * q * s7 * (1.0 + 7.0 * q + 16.0 * q * q);
-      return;
-    }
-  }
-}
-
-// kernel_w_dw without branches, for loops over many q that the compiler turns
-// into vector code (a branch stops it): each piece is computed with kernel_w_dw's
-// operations and one picked, so the values are the same bits.
+// w(q) and dw/dq together for kernel KT, zero at q >= 1, without branches: each
+// piece is computed and one picked, so loops over many q become vector code (a
+// branch stops the compiler).
 template <int KT>
 inline void kernel_w_dw_select(double q, double& w, double& dw) {
   const double s = 1.0 - q;
@@ -111,7 +63,7 @@ inline void kernel_w_dw_select(double q, double& w, double& dw) {
   dw = in ? dq : 0.0;
 }
 
-// dw/dq alone, the same way (kernel_dw's operations).
+// dw/dq alone, the same way.
 template <int KT>
 inline double kernel_dw_select(double q) {
   const double s = 1.0 - q;
@@ -128,6 +80,16 @@ inline double kernel_dw_select(double q) {
     dq = -22.0 * q * s7 * (1.0 + 7.0 * q + 16.0 * q * q);
   }
   return q < 1.0 ? dq : 0.0;
+}
+
+// dw/dq of a kernel chosen at run time (zero at q >= 1).
+inline double kernel_dw(int type, double q) {
+  switch (type) {
+    case CUBIC_SPLINE: return kernel_dw_select<CUBIC_SPLINE>(q);
+    case WENDLAND_C2: return kernel_dw_select<WENDLAND_C2>(q);
+    case WENDLAND_C4: return kernel_dw_select<WENDLAND_C4>(q);
+    default: return kernel_dw_select<WENDLAND_C6>(q);
+  }
 }
 
 // Normalisation C_d so that the integral of C_d/H^d w(r/H) over R^d is 1.
