@@ -21,10 +21,12 @@ uint64_t spread3(uint64_t v) {
 
 }  // namespace
 
-void CellList::coords_of(const double* x, int* c) const {
+void CellList::coords_of(const double* x, int* c, int* slab) const {
   for (int k = 0; k < 3; ++k) {
     if (k >= dim) { c[k] = 0; continue; }
-    int ck = (int)std::floor((x[k] / box[k] + 0.5) * ncell[k]);
+    const double t = (x[k] / box[k] + 0.5) * ncell[k], below = std::floor(t);
+    int ck = (int)below;
+    if (k == 0 && slab) *slab = std::min(std::max((int)((t - below) * XBINS), 0), XBINS - 1);
     // Round-off at the upper edge: x = L/2 - eps can land in cell n.
     if (ck < 0) ck += ncell[k];
     if (ck >= ncell[k]) ck -= ncell[k];
@@ -69,11 +71,10 @@ void CellList::build(const Vec3Array& pos, int dim_, const double* box_, double 
   std::vector<uint8_t> slab(n);
 #pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
   for (int64_t i = 0; i < n; ++i) {
-    int c[3];
-    coords_of(&pos(i, 0), c);
+    int c[3], sb;
+    coords_of(&pos(i, 0), c, &sb);
     cell_of[i] = cell_index(c[0], c[1], c[2]);
-    const double t = (pos(i, 0) / box[0] + 0.5) * ncell[0];  // coords_of's cell coordinate along x
-    slab[i] = (uint8_t)std::min(std::max((int)((t - std::floor(t)) * XBINS), 0), XBINS - 1);
+    slab[i] = (uint8_t)sb;
   }
   const int64_t nsub = nc * XBINS;
   sub_start.assign(nsub + 1, 0);

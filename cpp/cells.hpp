@@ -74,7 +74,8 @@ struct CellList {
     cc[1] = (int)((c / ncell[0]) % ncell[1]);
     cc[2] = (int)(c / ((int64_t)ncell[0] * ncell[1]));
   }
-  void coords_of(const double* x, int* c) const;
+  // The cell coordinates of point x, and (if slab is given) its x slab within that cell.
+  void coords_of(const double* x, int* c, int* slab = nullptr) const;
   // A cell to search and the periodic shift (a multiple of the box length per
   // axis) of the image searched.
   struct Near {
@@ -115,18 +116,15 @@ void CellList::max_filter(std::vector<T>& f, int reach) const {
 
 // Minimum-image separation along each periodic axis (positions inside the box).
 // Exactly antisymmetric in i, j.
+// The minimum image of a difference d along an axis of length L (|d| < 3L/2):
+// a shift, not rounding, which is exact and cheaper; as selects, it vectorises.
+inline double min_image(double d, double L) {
+  const double half = 0.5 * L;
+  return d > half ? d - L : (d < -half ? d + L : d);
+}
+
 inline void separation(const double* xi, const double* xj, const double* box, int dim, double* d) {
-  for (int k = 0; k < 3; ++k) {
-    if (k < dim) {
-      // Branches, not rounding: the same result for |dx| < 3L/2, and cheaper.
-      double dx = xi[k] - xj[k];
-      if (dx > 0.5 * box[k]) dx -= box[k];
-      else if (dx < -0.5 * box[k]) dx += box[k];
-      d[k] = dx;
-    } else {
-      d[k] = 0.0;
-    }
-  }
+  for (int k = 0; k < 3; ++k) d[k] = k < dim ? min_image(xi[k] - xj[k], box[k]) : 0.0;
 }
 
 // |d|^2, the one expression every neighbour test uses, so a pair is inside or

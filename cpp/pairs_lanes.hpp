@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "cells.hpp"
 #include "kernels.hpp"
 #include "sph_iact.hpp"
 
@@ -32,12 +33,6 @@ struct LanePairSums {
     return m;
   }
 };
-
-// Minimum image along one axis, as separation() does it.
-inline double wrap_axis(double d, double L) {
-  const double half = 0.5 * L;
-  return d > half ? d - L : (d < -half ? d + L : d);
-}
 
 // Settings that change the pair equations, as template flags: with them fixed
 // the lane loop has no branch left (a branch keeps the compiler from vectorising).
@@ -85,9 +80,9 @@ void pair_sums_lanes(const ForceRecord& a, const ForceRecord* rec, const uint32_
 #pragma omp simd reduction(+ : count)
       for (int l = 0; l < N; ++l) {
         const int c = c0 + l;
-        const double dx = wrap_axis(xi - f[X][c], L0);
-        const double dy = wrap_axis(yi - f[Y][c], L1);
-        const double dz = wrap_axis(zi - f[Z][c], L2);
+        const double dx = min_image(xi - f[X][c], L0);
+        const double dy = min_image(yi - f[Y][c], L1);
+        const double dz = min_image(zi - f[Z][c], L2);
         const double r0 = std::sqrt(dx * dx + dy * dy + dz * dz);
         const bool pair = r0 > 0.0;
         const double r = pair ? r0 : 1.0;  // finite where no pair, then dropped
