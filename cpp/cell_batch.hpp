@@ -46,6 +46,7 @@ struct CellBatch {
   struct Segment {
     int64_t begin, end;
     int64_t slab[CellList::XBINS + 1];  // where each x slab of the cell starts (slab[XBINS] = end)
+    double slabs_per_x;                  // XBINS / the cell's width along x
     double shift[3];
     double lo[3], hi[3];
   };
@@ -137,6 +138,7 @@ struct CellBatch {
       s.end = n;
       if (s.end == s.begin) continue;
       for (int k = 0; k < 3; ++k) { s.shift[k] = nc.shift[k]; s.lo[k] = nc.lo[k]; s.hi[k] = nc.hi[k]; }
+      s.slabs_per_x = CellList::XBINS / (s.hi[0] - s.lo[0]);
       segments.push_back(s);
     }
     j.resize(n); x.resize(n); y.resize(n); z.resize(n);
@@ -183,10 +185,10 @@ struct CellBatch {
       if (gap2 >= reach * reach) continue;
       // Only the x slabs within reach: a particle's x is within skin of its slab
       // at the build (a hair more for the rounding of the shifted frame).
-      const double bw = (s.hi[0] - s.lo[0]) / CellList::XBINS, pad = reach + 1e-9 * bw;
       const int last = CellList::XBINS - 1;
-      const int b0 = std::min(std::max((int)std::floor((xi[0] - pad - s.lo[0]) / bw), 0), last);
-      const int b1 = std::min(std::max((int)std::floor((xi[0] + pad - s.lo[0]) / bw), 0), last);
+      const double at = (xi[0] - s.lo[0]) * s.slabs_per_x, span = reach * s.slabs_per_x + 1e-9;
+      const int b0 = std::min(std::max((int)std::floor(at - span), 0), last);
+      const int b1 = std::min(std::max((int)std::floor(at + span), 0), last);
       const int64_t begin = s.slab[b0], end = s.slab[b1 + 1];
       if (begin == end) continue;
       n = select_shifted(xi, R2, s, begin, end, n, out_k, out_dx, out_dy, out_dz, out_r2, simd);
