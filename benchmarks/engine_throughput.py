@@ -12,6 +12,10 @@ so ``ru_maxrss`` is that case's peak memory: one warm-up base step, then
 One case alone (what the other scripts call in a subprocess):
 
     python benchmarks/engine_throughput.py --case lattice:32:32 --threads 1 --json -
+
+Cases alternated in one process, a window of each in turn (for ratios on a noisy host):
+
+    python benchmarks/engine_throughput.py --alternate sod3d:64:48@1 sod3d:64:48@2 --repeats 5 --json -
 """
 from __future__ import annotations
 
@@ -185,6 +189,62 @@ def measure(scene: scenes.Scene, threads: int, *, steps: int = 2, repeats: int =
     return out
 
 
+def measure_alternated(cases, *, steps: int = 2, rounds: int = 5, warmup: int = 1) -> list:
+    """Windows of several (scene, threads) cases taken in turn, round after round, in one process.
+
+    A ratio of two cases (1 against 2 threads, 16^3 against 64^3) measured minutes
+    apart in separate processes carries the host's drift: on a shared VM its speed
+    moves by tens of percent within minutes. Here every round times one window of
+    each case back to back (the order reversed every other round, so a trend within
+    a round does not favour one case), and a ratio is taken within each round.
+    Returns one row per case: the summaries of ``measure`` plus ``per_round``, the
+    us/update of each round in order.
+    """
+    gc.collect()
+    load_before = load_average()
+    engines = []
+    for scene, threads in cases:
+        eng = scene.engine(threads)
+        for _ in range(warmup):
+            eng.step(scene.dDelta)
+        engines.append(eng)
+    windows = [[] for _ in cases]
+    for r in range(rounds):
+        order = range(len(cases)) if r % 2 == 0 else reversed(range(len(cases)))
+        for k in order:
+            scene, eng = cases[k][0], engines[k]
+            cpu = time.process_time()
+            records = [eng.step(scene.dDelta) for _ in range(steps)]
+            windows[k].append(window_metrics(records, time.process_time() - cpu))
+            windows[k][-1]["threads_used"] = max(r.threads for r in records)
+    rows = []
+    for (scene, threads), ws in zip(cases, windows):
+        row = {name: spread([w[name] for w in ws]) for name in SUMMARISED}
+        row.update({"scene": scene.name, "n": scene.n, "dim": scene.dim, "n_smooth": scene.params["nSmooth"],
+                    "threads": threads, "steps_per_repeat": steps, "rounds": rounds, "warmup_steps": warmup,
+                    "per_round": [w["us_per_update"] for w in ws], "threads_used": [w["threads_used"] for w in ws],
+                    "load_before": load_before,
+                    "load_after": load_average(), "engine_build": engine_build()})
+        rows.append(row)
+    return rows
+
+
+def alternated_in_subprocess(specs, *, steps: int, rounds: int, warmup: int = 1, timeout: float = 3600) -> list:
+    """``measure_alternated`` of [(kind, size, n_smooth, threads)] in a fresh Python process."""
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--alternate",
+           *[f"{case_name(k, s, ns)}@{t}" for k, s, ns, t in specs],
+           "--steps", str(steps), "--repeats", str(rounds), "--warmup", str(warmup), "--json", "-"]
+    env = dict(os.environ)
+    import sphtest  # the child runs the sphtest this process runs
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(Path(sphtest.__file__).resolve().parents[1]), env.get("PYTHONPATH")]))
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
+    if proc.returncode != 0:
+        return [{"scene": case_name(k, s, ns), "threads": t,
+                 "error": (proc.stderr.strip().splitlines() or ["exit %d" % proc.returncode])[-1]}
+                for k, s, ns, t in specs]
+    return json.loads(proc.stdout)
+
+
 def measure_in_subprocess(kind: str, size: int, n_smooth, threads: int, *, steps: int, repeats: int,
                           warmup: int = 1, timeout: float = 3600) -> dict:
     """``measure`` in a fresh Python process (so peak memory is this case's own)."""
@@ -220,6 +280,8 @@ def fmt_row(r: dict) -> str:
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", help="one case KIND:SIZE[:NSMOOTH] in this process (kinds: %s)" % ", ".join(scenes.KINDS))
+    ap.add_argument("--alternate", nargs="+", metavar="KIND:SIZE[:NSMOOTH]@THREADS",
+                    help="these cases in one process, a window of each in turn for --repeats rounds")
     ap.add_argument("--big", action="store_true", help="add the 64^3 lattices (slow)")
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--steps", type=int, default=2, help="base steps per timed window")
@@ -229,7 +291,16 @@ def main(argv=None):
                     help="where to write the results ('-': stdout)")
     args = ap.parse_args(argv)
 
-    if args.case:
+    if args.alternate:
+        specs = []
+        for text in args.alternate:
+            case, _, threads = text.partition("@")
+            if not threads.isdigit():
+                raise SystemExit(f"--alternate {text!r}: expected KIND:SIZE[:NSMOOTH]@THREADS")
+            kind, size, ns = parse_case(case)
+            specs.append((scenes.build(kind, size, ns), int(threads)))
+        out = measure_alternated(specs, steps=args.steps, rounds=args.repeats, warmup=args.warmup)
+    elif args.case:
         kind, size, ns = parse_case(args.case)
         scene = scenes.build(kind, size, ns)
         rows = [measure(scene, t, steps=args.steps, repeats=args.repeats, warmup=args.warmup) for t in args.threads]

@@ -6,7 +6,10 @@ Each case runs in its own process (peak memory is its own): one warm-up base ste
 then ``--repeats`` timed windows; the tables give the median and the spread
 (max - min over the median) of each figure. ``--quick`` drops the 64^3 cases and
 times one base step a window. ``--peers`` adds PySPH on the same 1D and 3D Sod ICs
-(``benchmarks/peers.py``; needs a PySPH venv, see the README).
+(``benchmarks/peers.py``; needs a PySPH venv, see the README). The goals that are
+ratios (the 2-thread speed-up, O(N) flatness) are measured again with their cases
+alternated in one process, a window of each in turn, and taken within each round:
+on a shared VM the host's speed drifts by tens of percent between separate runs.
 
 Writes benchmarks/results/latest.json and latest.md (commit, CPU, cores, load).
 """
@@ -17,6 +20,7 @@ import json
 import os
 import subprocess
 import sys
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -62,6 +66,17 @@ def plan(quick: bool, threads) -> list:
     return rows
 
 
+def alternated_plan(quick: bool, threads) -> list:
+    """([(kind, size, nSmooth, threads)], steps per window, rounds) of each alternated run:
+    the cases whose ratio is a goal, measured in turn in one process."""
+    out = []
+    if 1 in threads and 2 in threads:
+        out.append(([("sod3d", 64, 48.0, 1), ("sod3d", 64, 48.0, 2)], 2 if quick else 4, 3 if quick else 7))
+    sides = (16, 32) if quick else (16, 32, 64)
+    out.append(([("lattice", side, 32.0, 1) for side in sides], 1 if quick else 2, 3 if quick else 5))
+    return out
+
+
 def pipeline_cost(threads: int = 0, steps: int = 2) -> dict:
     """``sphtest run`` of the 3D tube IC for ``steps`` base steps: whole wall time against the engine's."""
     from sphtest.ics import common
@@ -100,8 +115,19 @@ def find(rows, kind_name_prefix: str, threads: int):
     return None
 
 
-def evaluate_goals(rows, peers=None) -> list:
-    """The issue's goals beside what was measured: {goal, target, measured, met}."""
+def round_ratios(alternated, prefix: str, threads_a: int, threads_b: int) -> list:
+    """us/update of threads_a over threads_b within each alternated round of a scene."""
+    a, b = (next((r for r in alternated if "error" not in r and r["scene"].startswith(prefix) and r["threads"] == t),
+                 None) for t in (threads_a, threads_b))
+    return [x / y for x, y in zip(a["per_round"], b["per_round"])] if a and b else []
+
+
+def evaluate_goals(rows, peers=None, alternated=()) -> list:
+    """The issue's goals beside what was measured: {goal, target, measured, met}.
+
+    ``alternated``: rows of ``measure_alternated``; where given, the ratio goals
+    (2-thread speed-up, O(N)) are taken within its rounds.
+    """
     out = []
     s1, s2 = find(rows, "sod3d-", 1), find(rows, "sod3d-", 2)
     us1 = _median(s1, "us_per_update")
@@ -109,10 +135,16 @@ def evaluate_goals(rows, peers=None) -> list:
     out.append({"goal": "3D Sod tube (18432, nSmooth 48), us/update, 1 thread", "target": f"<= {GOALS['sod3d_us_1thread']}",
                 "measured": us1, "met": None if us1 is None else us1 <= GOALS["sod3d_us_1thread"],
                 "reference": f"SWIFT {REFERENCE['SWIFT']['sod3d_us_1thread']}"})
-    speed = us1 / us2 if us1 and us2 else None
+    separate = us1 / us2 if us1 and us2 else None
+    # The ratio within each round of the alternated windows (the host's drift cancels);
+    # the separate processes' ratio only where there was no alternated run.
+    paired = round_ratios(alternated, "sod3d-", 1, 2)
+    speed = statistics.median(paired) if paired else separate
+    how = (f"median of {len(paired)} alternated rounds {', '.join(f'{x:.2f}' for x in paired)}; separate processes "
+           f"{_g(separate)}" if paired else "separate processes")
     out.append({"goal": "3D Sod tube, 2-thread speed-up", "target": f">= {GOALS['sod3d_speedup_2threads']}",
                 "measured": speed, "met": None if speed is None else speed >= GOALS["sod3d_speedup_2threads"],
-                "reference": f"SWIFT {REFERENCE['SWIFT']['sod3d_us_1thread'] / REFERENCE['SWIFT']['sod3d_us_2threads']:.2f}"
+                "reference": f"{how}; SWIFT {REFERENCE['SWIFT']['sod3d_us_1thread'] / REFERENCE['SWIFT']['sod3d_us_2threads']:.2f}"
                              f" ({REFERENCE['SWIFT']['sod3d_us_2threads']} us on 2 threads)"})
     ratio = None
     if peers:
@@ -131,16 +163,25 @@ def evaluate_goals(rows, peers=None) -> list:
         r = find(rows, f"lattice-{side}^3-ns32", 1)
         if r:
             costs[side] = _median(r, "us_per_update")
-    flat = None
+    separate = None
     if 16 in costs and len(costs) > 1:
-        flat = max(costs.values()) / min(costs.values()) - 1.0
-    span = "16^3 to 64^3" if 64 in costs else "16^3 to 32^3 only (--quick)"
+        separate = max(costs.values()) / min(costs.values()) - 1.0
+    # Within each alternated round, (max/min - 1) over the sizes; their median.
+    lattices = [r for r in alternated if "error" not in r and r["scene"].startswith("lattice-") and r["threads"] == 1]
+    rounds = list(zip(*[r["per_round"] for r in lattices])) if len(lattices) > 1 else []
+    flats = [max(v) / min(v) - 1.0 for v in rounds]
+    flat = statistics.median(flats) if flats else separate
+    sides = sorted(costs) if not lattices else sorted(r["n"] for r in lattices)
+    span = "16^3 to 64^3" if (64 in costs or 262144 in sides) else "16^3 to 32^3 only (--quick)"
     # 16^3 (4096 particles) runs from cache: the larger pair alone shows the scaling itself.
     large = (f"; 32^3 to 64^3: {costs[64] / costs[32] - 1.0:+.0%}" if 32 in costs and 64 in costs else "")
+    medians = ", ".join(f"{r['us_per_update']['median']:.2f}" for r in lattices)
+    how = (f"median of {len(flats)} alternated rounds {', '.join(f'{x:.0%}' for x in flats)} "
+           f"(medians {medians} us); separate processes {_g(separate, '{:.0%}')}: " if flats else "separate processes: ")
     out.append({"goal": f"O(N): lattice nSmooth 32, 1 thread, us/update {span}: (max/min - 1)",
                 "target": f"<= {GOALS['on_flatness']:.0%}", "measured": flat,
                 "met": None if flat is None else flat <= GOALS["on_flatness"],
-                "reference": ", ".join(f"{k}^3: {v:.2f} us" for k, v in costs.items()) + large})
+                "reference": how + ", ".join(f"{k}^3: {v:.2f} us" for k, v in costs.items()) + large})
     return out
 
 
@@ -180,6 +221,18 @@ def markdown(result: dict) -> str:
             f"| {r['interactions_per_s']['median'] / 1e6:.3g} | {r['updates_per_s']['median'] / 1e3:.4g} "
             f"| {r['substeps']['median']:g} | {r['peak_rss_bytes'] / 2**20:.0f} | {r['engine_bytes_per_particle']:.0f} "
             f"| {r['load_before'][0]:.1f} | {(r.get('engine_build') or '?')[:6]} |")
+    alt = result.get("alternated") or []
+    if alt:
+        lines += ["", "## Alternated in one process (the ratio goals)", "",
+                  "Each round times one window of every case of a group back to back, so the host's drift "
+                  "between cases cancels; the goals take their ratios within each round.", "",
+                  "| scene | thr | us/update per round | median | spread |", "|---|---|---|---|---|"]
+        for r in alt:
+            if "error" in r:
+                lines.append(f"| {r['scene']} | {r['threads']} | error: {r['error']} | | |")
+                continue
+            lines.append(f"| {r['scene']} | {r['threads']} | {' '.join(f'{x:.3g}' for x in r['per_round'])} "
+                         f"| {r['us_per_update']['median']:.3g} | {r['us_per_update']['spread']:.0%} |")
     p = result.get("pipeline")
     if p:
         lines += ["", "## Whole pipeline (`sphtest run`, 3D tube)", ""]
@@ -218,8 +271,16 @@ def main(argv=None):
         row["group"] = group
         rows.append(row)
         print(et.fmt_row(row), file=sys.stderr, flush=True)
+    alternated = []
+    for specs, steps, rounds in alternated_plan(args.quick, args.threads):
+        got = et.alternated_in_subprocess(specs, steps=steps, rounds=rounds)
+        alternated += got
+        print("alternated: " + "; ".join(
+            f"{r['scene']} {r['threads']}t " + ("error " + r["error"] if "error" in r else
+                                               " ".join(f"{x:.2f}" for x in r["per_round"])) for r in got),
+              file=sys.stderr, flush=True)
     result = {"machine": machine, "quick": args.quick, "repeats": args.repeats, "engine": rows,
-              "goals_targets": GOALS, "reference": REFERENCE}
+              "alternated": alternated, "goals_targets": GOALS, "reference": REFERENCE}
     if not args.no_pipeline:
         result["pipeline"] = pipeline_cost(threads=max(args.threads), steps=1 if args.quick else 2)
         print(f"pipeline: {result['pipeline']}", file=sys.stderr)
@@ -228,7 +289,7 @@ def main(argv=None):
         import peers as peers_mod
         peers = peers_mod.run(quick=args.quick)
         result["peers"] = peers
-    result["goals"] = evaluate_goals(rows, peers)
+    result["goals"] = evaluate_goals(rows, peers, alternated)
     result["load_end"] = et.load_average()
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -32,6 +32,7 @@ py::dict stats_dict(const StepStats& st) {
   d["density_interactions"] = st.density_interactions;
   d["force_interactions"] = st.force_interactions;
   d["particle_updates"] = st.particle_updates;
+  d["threads"] = st.threads;
   py::dict phases;
   for (int k = 0; k < PHASE_COUNT; ++k) phases[PHASE_NAMES[k]] = st.phase_seconds[k];
   d["phase_seconds"] = phases;

@@ -27,6 +27,14 @@ inline int thread_index() {
   return 0;
 #endif
 }
+// The threads the next parallel region will have.
+inline int thread_limit() {
+#ifdef _OPENMP
+  return omp_get_max_threads();
+#else
+  return 1;
+#endif
+}
 
 // A vector alone on its cache line, for the per-thread vectors that threads
 // append to side by side: packed, their headers share a line, and every append

@@ -390,13 +390,19 @@ StepStats Simulation::step(double dDelta) {
   const auto started = std::chrono::steady_clock::now();
   double phase_before[PHASE_COUNT];
   std::copy(phase_seconds_, phase_seconds_ + PHASE_COUNT, phase_before);
+  // Each engine keeps its own thread count: another engine in this process (a
+  // benchmark alternating 1 and 2 threads) may have set a different one since.
+#ifdef _OPENMP
+  if (cfg_.threads > 0) omp_set_num_threads(cfg_.threads);
+#endif
+  StepStats st;
+  st.threads = thread_limit();
   const int64_t n = p_.size();
   // A first force pass needs every particle's list current (not so after set_u or
   // set_vel following a partial substep, or after a restore).
   if (!density_ready_ || (!forces_ready_ && !nb_.gather_valid)) compute_density();
   saved_.copy_from(p_);
   saved_time_ = time_;
-  StepStats st;
   const int64_t d0 = density_interactions, f0 = force_interactions, u0 = particle_updates;
   if (!forces_ready_) {
     renumber_lists();

@@ -36,6 +36,7 @@ struct StepStats {
   int64_t density_interactions = 0, force_interactions = 0, particle_updates = 0;
   double phase_seconds[PHASE_COUNT] = {0, 0, 0, 0, 0};
   double seconds = 0;  // the whole step
+  int threads = 1;     // OpenMP threads the step ran with
   Totals totals;       // at the end of the step
 };
 

@@ -136,6 +136,37 @@ def test_goals_compute_speedup_flatness_and_verdicts():
     assert "32^3 to 64^3: +17%" in flat["reference"]  # 7.0 / 6.0 - 1
 
 
+def _alt(scene, threads, n, per_round):
+    return {"scene": scene, "threads": threads, "n": n, "per_round": per_round,
+            "us_per_update": et.spread(per_round)}
+
+
+def test_goals_take_ratios_within_alternated_rounds():
+    # The host slows down between rounds: the separate medians give 1.6x and 40 %,
+    # the ratios within each round 2.0x and 10 %.
+    rows = [_row("sod3d-18432", 1, 4.0), _row("sod3d-18432", 2, 2.5),
+            _row("lattice-16^3-ns32", 1, 5.0), _row("lattice-64^3-ns32", 1, 7.0)]
+    alternated = [_alt("sod3d-18432", 1, 18432, [4.0, 6.0, 8.0]), _alt("sod3d-18432", 2, 18432, [2.0, 3.0, 4.0]),
+                  _alt("lattice-16^3-ns32", 1, 4096, [5.0, 7.0, 9.0]),
+                  _alt("lattice-64^3-ns32", 1, 262144, [5.5, 7.7, 9.0])]
+    _, speedup, _, _, flat = run_all.evaluate_goals(rows, None, alternated)
+    assert speedup["measured"] == pytest.approx(2.0) and speedup["met"] is True
+    assert "separate processes 1.6" in speedup["reference"]
+    assert flat["measured"] == pytest.approx(0.1) and flat["met"] is True  # rounds 10 %, 10 %, 0 %
+    assert "16^3 to 64^3" in flat["goal"]
+
+
+def test_alternated_cases_keep_their_own_thread_counts():
+    # Two engines in one process, stepped in turn: each runs with its own threads
+    # (the OpenMP count is process-wide; CPU time cannot show it, since the idle
+    # pool thread spins a while after the 2-thread case), each round a window of each.
+    scene = TINY["sod3d"]()
+    one, two = et.measure_alternated([(scene, 1), (scene, 2)], steps=1, rounds=2)
+    assert len(one["per_round"]) == len(two["per_round"]) == 2
+    assert one["threads_used"] == [1, 1] and two["threads_used"] == [2, 2]
+    assert one["interactions_per_update"]["median"] == pytest.approx(two["interactions_per_update"]["median"])
+
+
 def test_markdown_has_a_row_per_case(measured):
     scene, r = measured
     result = {"machine": et.machine_info(), "quick": True, "repeats": 2, "engine": [r], "load_end": [0, 0, 0],

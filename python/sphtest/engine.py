@@ -108,6 +108,7 @@ class StepRecord:
     # Seconds of the step by engine phase: cells (builds and the re-sort), marking
     # (whose density a partial substep needs), density, forces, integrate (the rest).
     phase_seconds: dict = field(default_factory=dict)
+    threads: int = 1  # OpenMP threads the step ran with
 
 
 def _threads(requested: int) -> int:
