@@ -19,7 +19,7 @@
 
 namespace sph {
 
-#ifdef SPH_SELECT_AVX2
+#ifdef __AVX2__
 // AVX2 has no compress: for each 4-bit hit mask, the permutation that moves the
 // hit lanes to the front (of 4 doubles as 8 floats, and of 4 32-bit indices).
 struct CompressTable {
@@ -60,6 +60,59 @@ struct CellBatch {
   std::vector<CellList::Near> near;          // scratch for cells_near
 
   int64_t size() const { return (int64_t)j.size(); }
+
+  // The candidates a few nearby particles share: every batch entry within R of
+  // their bounding box (a hair more, for rounding), each with its segment's shift,
+  // in batch order. A member's search of these finds what select() finds, in the
+  // same order, from a few times fewer entries than the cell's segments hold.
+  struct Group {
+    double R = 0;
+    double lo[3], hi[3];
+    int64_t n = 0;
+    std::vector<uint32_t> k;
+    std::vector<double> x, y, z, sx, sy, sz;
+  };
+  std::vector<Group> groups;
+  std::vector<int8_t> group_of;  // per slot of the focused cell: its group, or -1
+
+  // Splits the particles of cell c with keep(i) into the 2^dim parts of the cell
+  // (by the side of its centre they are on) and gives each part the candidates of
+  // its members' searches of radius(i) or less. Call after focus(c). Returns
+  // false, making no groups, when the cell keeps too few particles to pay for them.
+  template <typename Keep, typename Radius>
+  bool make_groups(const CellList& cells, const Vec3Array& pos, int64_t c, Keep keep, Radius radius) {
+    const int dim = cells.dim, parts = 1 << dim;
+    const int64_t b = cells.start[c], e = cells.start[c + 1];
+    group_of.assign(e - b, -1);
+    int64_t kept = 0;
+    for (int64_t q = b; q < e; ++q) kept += keep(cells.index[q]) ? 1 : 0;
+    if (kept < 4 * parts) return false;
+    int cc[3];
+    cells.cell_coords(c, cc);
+    double mid[3];
+    for (int a = 0; a < 3; ++a) mid[a] = -0.5 * cells.box[a] + (cc[a] + 0.5) * cells.width[a];
+    if ((int)groups.size() < parts) groups.resize(parts);
+    for (int g = 0; g < parts; ++g) {
+      groups[g].R = 0;
+      for (int a = 0; a < 3; ++a) { groups[g].lo[a] = INFINITY; groups[g].hi[a] = -INFINITY; }
+    }
+    for (int64_t q = b; q < e; ++q) {
+      const int64_t i = cells.index[q];
+      if (!keep(i)) continue;
+      const double* xi = &pos(i, 0);
+      int g = 0;
+      for (int a = 0; a < dim; ++a) g |= (xi[a] >= mid[a]) << a;
+      group_of[q - b] = (int8_t)g;
+      Group& G = groups[g];
+      G.R = std::max(G.R, radius(i));
+      for (int a = 0; a < 3; ++a) { G.lo[a] = std::min(G.lo[a], xi[a]); G.hi[a] = std::max(G.hi[a], xi[a]); }
+    }
+    double L = 0;
+    for (int a = 0; a < dim; ++a) L = std::max(L, cells.box[a]);
+    for (int g = 0; g < parts; ++g)
+      if (groups[g].R > 0) fill_group(groups[g], dim, L);
+    return true;
+  }
 
   // Every particle within `radius` of any particle listed in cell `c` (with its
   // fBall if given). Listed particles are within skin of their cells, so the
@@ -167,6 +220,50 @@ struct CellBatch {
     }
   }
 
+  // select() for a member of group G (R <= G.R): the same entries, d and r2, bit
+  // for bit, in the same order.
+  int64_t select_group(const Group& G, const double* xi, double R, uint32_t* out_k, double* out_dx,
+                       double* out_dy, double* out_dz, double* out_r2) const {
+    const double R2 = R * R;
+    const double x0 = xi[0], y0 = xi[1], z0 = xi[2];
+    const int64_t m = G.n;
+    int64_t n = 0;
+#if defined(SPH_SELECT_AVX2) || defined(SPH_SELECT_AVX512)
+    // Four at a time, the hits moved to the front by a table permutation and
+    // stored whole (the output has room): the scalar loop's operations, its bits.
+    const __m256d X0 = _mm256_set1_pd(x0), Y0 = _mm256_set1_pd(y0), Z0 = _mm256_set1_pd(z0);
+    const __m256d RR = _mm256_set1_pd(R2);
+    const int64_t whole = m & ~int64_t(3);
+    for (int64_t e = 0; e < whole; e += 4) {
+      const __m256d dx = _mm256_sub_pd(_mm256_sub_pd(X0, _mm256_loadu_pd(&G.x[e])), _mm256_loadu_pd(&G.sx[e]));
+      const __m256d dy = _mm256_sub_pd(_mm256_sub_pd(Y0, _mm256_loadu_pd(&G.y[e])), _mm256_loadu_pd(&G.sy[e]));
+      const __m256d dz = _mm256_sub_pd(_mm256_sub_pd(Z0, _mm256_loadu_pd(&G.z[e])), _mm256_loadu_pd(&G.sz[e]));
+      const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                                       _mm256_mul_pd(dz, dz));
+      const int hit = _mm256_movemask_pd(_mm256_cmp_pd(r2, RR, _CMP_LT_OQ));
+      const __m256i perm = _mm256_load_si256((const __m256i*)COMPRESS.doubles[hit]);
+      auto put = [&](double* out, __m256d v) {
+        _mm256_storeu_pd(out + n, _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), perm)));
+      };
+      put(out_dx, dx); put(out_dy, dy); put(out_dz, dz); put(out_r2, r2);
+      const __m128i wperm = _mm_load_si128((const __m128i*)COMPRESS.words[hit]);
+      const __m128i ks = _mm_loadu_si128((const __m128i*)&G.k[e]);
+      _mm_storeu_si128((__m128i*)(out_k + n), _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(ks), wperm)));
+      n += __builtin_popcount((unsigned)hit);
+    }
+    const int64_t first = whole;
+#else
+    const int64_t first = 0;
+#endif
+    for (int64_t e = first; e < m; ++e) {
+      const double dx = (x0 - G.x[e]) - G.sx[e], dy = (y0 - G.y[e]) - G.sy[e], dz = (z0 - G.z[e]) - G.sz[e];
+      const double r2 = dx * dx + dy * dy + dz * dz;  // = norm2(d)
+      out_k[n] = G.k[e]; out_dx[n] = dx; out_dy[n] = dy; out_dz[n] = dz; out_r2[n] = r2;
+      n += r2 < R2;
+    }
+    return n;
+  }
+
   // The batch entries k closer than R to point xi (R <= radius), in batch order,
   // with d = x_i - x_j (minimum image, computed as (x_i - x_j) - shift so that it
   // is bit for bit what separation() gives) and r2 = norm2(d). Returns their number.
@@ -198,6 +295,82 @@ struct CellBatch {
 
  private:
   mutable std::vector<double> r2_all;  // scratch of select()
+
+  // G's candidates from the focused segments: those of the x slabs and entries
+  // within G.R of its box, where a member's select() would look.
+  void fill_group(Group& G, int dim, double L) const {
+    const double reach = G.R + skin;
+    // A hair beyond R: the box test adds x_j + shift where the members' tests
+    // subtract, and the two round differently.
+    const double keep = G.R * (1.0 + 1e-9) + 1e-9 * L, keep2 = keep * keep;
+    int64_t room = 0;
+    for (const int32_t sk : in_reach) room += segments[sk].end - segments[sk].begin;
+    const size_t need = room + 4;  // the vector loop stores 4 past its last entry
+    if (G.k.size() < need) {
+      G.k.resize(need);
+      for (auto* a : {&G.x, &G.y, &G.z, &G.sx, &G.sy, &G.sz}) a->resize(need);
+    }
+    int64_t n = 0;
+    for (const int32_t sk : in_reach) {
+      const Segment& s = segments[sk];
+      double gap2 = 0.0;
+      for (int a = 0; a < dim; ++a) {
+        const double g = std::max({0.0, s.lo[a] - G.hi[a], G.lo[a] - s.hi[a]});
+        gap2 += g * g;
+      }
+      if (gap2 >= reach * reach) continue;
+      // The slabs select() scans for a member at the box's low and high x, and between.
+      const int last = CellList::XBINS - 1;
+      const double span = reach * s.slabs_per_x + 1e-9;
+      const double at_lo = (G.lo[0] - s.lo[0]) * s.slabs_per_x, at_hi = (G.hi[0] - s.lo[0]) * s.slabs_per_x;
+      const int b0 = std::min(std::max((int)std::floor(at_lo - span), 0), last);
+      const int b1 = std::min(std::max((int)std::floor(at_hi + span), 0), last);
+      const double sx = s.shift[0], sy = s.shift[1], sz = s.shift[2];
+      int64_t e = s.slab[b0];
+      const int64_t end = s.slab[b1 + 1];
+#ifdef __AVX2__
+      // Four at a time, the kept entries moved to the front by the table
+      // permutation (the arrays have room for 4 past the last).
+      const __m256d SX = _mm256_set1_pd(sx), SY = _mm256_set1_pd(sy), SZ = _mm256_set1_pd(sz);
+      const __m256d LX = _mm256_set1_pd(G.lo[0]), LY = _mm256_set1_pd(G.lo[1]), LZ = _mm256_set1_pd(G.lo[2]);
+      const __m256d HX = _mm256_set1_pd(G.hi[0]), HY = _mm256_set1_pd(G.hi[1]), HZ = _mm256_set1_pd(G.hi[2]);
+      const __m256d K2 = _mm256_set1_pd(keep2), zero = _mm256_setzero_pd();
+      __m128i idx = _mm_add_epi32(_mm_set1_epi32((int)e), _mm_setr_epi32(0, 1, 2, 3));
+      const __m128i four = _mm_set1_epi32(4);
+      for (; e + 4 <= end; e += 4) {
+        const __m256d ex = _mm256_loadu_pd(&x[e]), ey = _mm256_loadu_pd(&y[e]), ez = _mm256_loadu_pd(&z[e]);
+        const __m256d px = _mm256_add_pd(ex, SX), py = _mm256_add_pd(ey, SY), pz = _mm256_add_pd(ez, SZ);
+        const __m256d gx = _mm256_max_pd(_mm256_max_pd(_mm256_sub_pd(LX, px), _mm256_sub_pd(px, HX)), zero);
+        const __m256d gy = _mm256_max_pd(_mm256_max_pd(_mm256_sub_pd(LY, py), _mm256_sub_pd(py, HY)), zero);
+        const __m256d gz = _mm256_max_pd(_mm256_max_pd(_mm256_sub_pd(LZ, pz), _mm256_sub_pd(pz, HZ)), zero);
+        const __m256d g2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(gx, gx), _mm256_mul_pd(gy, gy)),
+                                         _mm256_mul_pd(gz, gz));
+        const int in = _mm256_movemask_pd(_mm256_cmp_pd(g2, K2, _CMP_LT_OQ));
+        const __m256i perm = _mm256_load_si256((const __m256i*)COMPRESS.doubles[in]);
+        auto put = [&](std::vector<double>& out, __m256d v) {
+          _mm256_storeu_pd(&out[n], _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), perm)));
+        };
+        put(G.x, ex); put(G.y, ey); put(G.z, ez);
+        _mm256_storeu_pd(&G.sx[n], SX); _mm256_storeu_pd(&G.sy[n], SY); _mm256_storeu_pd(&G.sz[n], SZ);
+        const __m128i wperm = _mm_load_si128((const __m128i*)COMPRESS.words[in]);
+        _mm_storeu_si128((__m128i*)&G.k[n], _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(idx), wperm)));
+        n += __builtin_popcount((unsigned)in);
+        idx = _mm_add_epi32(idx, four);
+      }
+#endif
+      for (; e < end; ++e) {
+        const double px = x[e] + sx, py = y[e] + sy, pz = z[e] + sz;
+        const double gx = std::max({0.0, G.lo[0] - px, px - G.hi[0]});
+        const double gy = std::max({0.0, G.lo[1] - py, py - G.hi[1]});
+        const double gz = std::max({0.0, G.lo[2] - pz, pz - G.hi[2]});
+        G.k[n] = (uint32_t)e;
+        G.x[n] = x[e]; G.y[n] = y[e]; G.z[n] = z[e];
+        G.sx[n] = sx; G.sy[n] = sy; G.sz[n] = sz;
+        n += gx * gx + gy * gy + gz * gz < keep2;
+      }
+    }
+    G.n = n;
+  }
 
   // The hits of one segment (the image at its shift), appended at n; the output arrays have room for 8 more than the batch.
   int64_t select_shifted(const double* xi, double R2, const Segment& s, int64_t begin, int64_t end, int64_t n,

@@ -104,6 +104,7 @@ struct Scratch {
   std::vector<double> dx, dy, dz, r2, r, w, dw;
   int64_t n = 0;    // candidates
   double R = 0;     // they are every particle within R
+  int group = -1;   // the batch group of the particle being solved, or -1
   void reserve(int64_t m) {
     if ((int64_t)k.size() >= m) return;
     m = std::max<int64_t>(m, 2 * (int64_t)k.size());
@@ -128,8 +129,12 @@ struct Solver {
     const double* xi = &p.pos(i, 0);
     if (R <= s.batch.radius) {
       s.reserve(s.batch.size() + LANES);  // select writes up to 8 past its last hit; padding
-      s.n = s.batch.select(xi, R, cfg.dim, s.k.data(), s.dx.data(), s.dy.data(), s.dz.data(),
-                           s.r2.data(), cfg.simd);
+      if (s.group >= 0 && R <= s.batch.groups[s.group].R)
+        s.n = s.batch.select_group(s.batch.groups[s.group], xi, R, s.k.data(), s.dx.data(), s.dy.data(),
+                                   s.dz.data(), s.r2.data());
+      else
+        s.n = s.batch.select(xi, R, cfg.dim, s.k.data(), s.dx.data(), s.dy.data(), s.dz.data(),
+                             s.r2.data(), cfg.simd);
       for (int64_t c = 0; c < s.n; ++c) s.j[c] = s.batch.j[s.k[c]];
     } else {
       s.n = 0;
@@ -149,6 +154,10 @@ struct Solver {
   }
 
   static int64_t padded(int64_t n) { return (n + LANES - 1) / LANES * LANES; }
+
+  // Supports change little between steps: the first search reaches a little
+  // beyond the old H; the solve searches again if H grows past it.
+  double first_radius(int64_t i) const { return std::min(1.1 * std::min(p.fball[i], H_cap), H_cap); }
 
   // sum_j w and sum_j (d w + q dw/dq) over the candidates inside H; w, dw kept.
   // Sums run in LANES interleaved partial sums (a fixed order, so the result does
@@ -191,8 +200,7 @@ struct Solver {
     const double Ns = cfg.n_smooth;
     const double H_marked = p.fball[i];  // the support mark_density_needs searched with
     double H = std::min(p.fball[i], H_cap);
-    // Supports change little between steps: gather a little beyond, regather if H grows past it.
-    gather(i, std::min(1.1 * H, H_cap), s);
+    gather(i, first_radius(i), s);
     double lo = 0.0, hi = 0.0;  // bracket: f(lo) < 0 < f(hi) once set (0 = unset)
     bool too_large = false, converged = false;
     double sw = 0, sdq = 0;
@@ -327,6 +335,7 @@ struct Solver {
     int64_t interactions = 0, failed = -1;
     int max_iter = 0;
     std::string failure;
+    auto needs = [&](int64_t i) { return p.needs_density[i] != 0; };
 #pragma omp parallel reduction(+ : interactions) reduction(max : max_iter) if ((int64_t)p.density_list.size() > PARALLEL_MIN)
     {
 #pragma omp single
@@ -338,16 +347,20 @@ struct Solver {
         // One batch for the block: within the largest first search radius of its particles.
         double R = 0.0;
         for (int64_t t = block.begin; t < block.end; ++t)
-          R = std::max(R, cell_max(cells, todo[t], [&](int64_t i) { return p.needs_density[i] != 0; },
-                                   [&](int64_t i) { return std::min(1.1 * std::min(p.fball[i], H_cap), H_cap); }));
+          R = std::max(R, cell_max(cells, todo[t], needs, [&](int64_t i) { return first_radius(i); }));
         if (R == 0.0) continue;
         s.batch.build(cells, p.pos, block.lo, block.hi, R);
         for (int64_t t = block.begin; t < block.end; ++t) {
           const int64_t c = todo[t];
           s.batch.focus(cells, c);
+          // The scalar reference (simd off) searches the whole batch for every particle.
+          const bool grouped = cfg.simd && s.batch.make_groups(cells, p.pos, c, needs,
+                                                               [&](int64_t i) { return first_radius(i); });
           for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
             const int64_t i = cells.index[q];
-            if (p.needs_density[i]) solve<KT>(i, s, interactions, max_iter, failed, failure);
+            if (!p.needs_density[i]) continue;
+            s.group = grouped ? s.batch.group_of[q - cells.start[c]] : -1;
+            solve<KT>(i, s, interactions, max_iter, failed, failure);
           }
         }
       }

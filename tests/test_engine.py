@@ -101,9 +101,10 @@ def test_density_equals_brute_force_sum(seed, dim, thin, kernel, on_boundary):
 
 @pytest.mark.parametrize("dim,thin", [(1, 1.0), (2, 0.25), (3, 1.0), (3, 0.125)])
 def test_vector_neighbour_selection_is_the_scalar_one_bit_for_bit(dim, thin):
-    """The vector selection (AVX-512 or AVX2, whichever the build has) finds the scalar
-    loop's neighbours in its order with its distances: the density pass then sums the
-    same terms in the same order, so rho, fBall and div v agree bit for bit."""
+    """The vector selection (AVX-512 or AVX2, whichever the build has, searching the
+    candidates each part of a cell shares where the cell has enough particles) finds
+    the scalar loop's neighbours in its order with its distances: the density pass then
+    sums the same terms in the same order, so rho, fBall and div v agree bit for bit."""
     rng = np.random.default_rng(7)
     box = (1.0, thin, thin)
     n = {1: 400, 2: 1500, 3: 4000}[dim]
