@@ -228,7 +228,7 @@ struct CellBatch {
     const double x0 = xi[0], y0 = xi[1], z0 = xi[2];
     const int64_t m = G.n;
     int64_t n = 0;
-#if defined(SPH_SELECT_AVX2) || defined(SPH_SELECT_AVX512)
+#ifdef __AVX2__  // (AVX-512 machines too: no wider version is written)
     // Four at a time, the hits moved to the front by a table permutation and
     // stored whole (the output has room): the scalar loop's operations, its bits.
     const __m256d X0 = _mm256_set1_pd(x0), Y0 = _mm256_set1_pd(y0), Z0 = _mm256_set1_pd(z0);
