@@ -62,14 +62,14 @@ struct CellBatch {
   int64_t size() const { return (int64_t)j.size(); }
 
   // The candidates a few nearby particles share: every batch entry within R of
-  // their bounding box (a hair more, for rounding), each with its segment's shift,
-  // in batch order. A member's search of these finds what select() finds, in the
+  // their bounding box (a hair more, for rounding), each with its segment's shift
+  // and particle index, in batch order. A member's search of these finds what select() finds, in the
   // same order, from a few times fewer entries than the cell's segments hold.
   struct Group {
     double R = 0;
     double lo[3], hi[3];
     int64_t n = 0;
-    std::vector<uint32_t> k;
+    std::vector<uint32_t> j;  // particle index
     std::vector<double> x, y, z, sx, sy, sz;
   };
   std::vector<Group> groups;
@@ -221,8 +221,8 @@ struct CellBatch {
   }
 
   // select() for a member of group G (R <= G.R): the same entries, d and r2, bit
-  // for bit, in the same order.
-  int64_t select_group(const Group& G, const double* xi, double R, uint32_t* out_k, double* out_dx,
+  // for bit, in the same order; their particle indices (not batch entries) in out_j.
+  int64_t select_group(const Group& G, const double* xi, double R, uint32_t* out_j, double* out_dx,
                        double* out_dy, double* out_dz, double* out_r2) const {
     const double R2 = R * R;
     const double x0 = xi[0], y0 = xi[1], z0 = xi[2];
@@ -247,8 +247,8 @@ struct CellBatch {
       };
       put(out_dx, dx); put(out_dy, dy); put(out_dz, dz); put(out_r2, r2);
       const __m128i wperm = _mm_load_si128((const __m128i*)COMPRESS.words[hit]);
-      const __m128i ks = _mm_loadu_si128((const __m128i*)&G.k[e]);
-      _mm_storeu_si128((__m128i*)(out_k + n), _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(ks), wperm)));
+      const __m128i js = _mm_loadu_si128((const __m128i*)&G.j[e]);
+      _mm_storeu_si128((__m128i*)(out_j + n), _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(js), wperm)));
       n += __builtin_popcount((unsigned)hit);
     }
     const int64_t first = whole;
@@ -258,7 +258,7 @@ struct CellBatch {
     for (int64_t e = first; e < m; ++e) {
       const double dx = (x0 - G.x[e]) - G.sx[e], dy = (y0 - G.y[e]) - G.sy[e], dz = (z0 - G.z[e]) - G.sz[e];
       const double r2 = dx * dx + dy * dy + dz * dz;  // = norm2(d)
-      out_k[n] = G.k[e]; out_dx[n] = dx; out_dy[n] = dy; out_dz[n] = dz; out_r2[n] = r2;
+      out_j[n] = G.j[e]; out_dx[n] = dx; out_dy[n] = dy; out_dz[n] = dz; out_r2[n] = r2;
       n += r2 < R2;
     }
     return n;
@@ -306,8 +306,8 @@ struct CellBatch {
     int64_t room = 0;
     for (const int32_t sk : in_reach) room += segments[sk].end - segments[sk].begin;
     const size_t need = room + 4;  // the vector loop stores 4 past its last entry
-    if (G.k.size() < need) {
-      G.k.resize(need);
+    if (G.j.size() < need) {
+      G.j.resize(need);
       for (auto* a : {&G.x, &G.y, &G.z, &G.sx, &G.sy, &G.sz}) a->resize(need);
     }
     int64_t n = 0;
@@ -335,8 +335,6 @@ struct CellBatch {
       const __m256d LX = _mm256_set1_pd(G.lo[0]), LY = _mm256_set1_pd(G.lo[1]), LZ = _mm256_set1_pd(G.lo[2]);
       const __m256d HX = _mm256_set1_pd(G.hi[0]), HY = _mm256_set1_pd(G.hi[1]), HZ = _mm256_set1_pd(G.hi[2]);
       const __m256d K2 = _mm256_set1_pd(keep2), zero = _mm256_setzero_pd();
-      __m128i idx = _mm_add_epi32(_mm_set1_epi32((int)e), _mm_setr_epi32(0, 1, 2, 3));
-      const __m128i four = _mm_set1_epi32(4);
       for (; e + 4 <= end; e += 4) {
         const __m256d ex = _mm256_loadu_pd(&x[e]), ey = _mm256_loadu_pd(&y[e]), ez = _mm256_loadu_pd(&z[e]);
         const __m256d px = _mm256_add_pd(ex, SX), py = _mm256_add_pd(ey, SY), pz = _mm256_add_pd(ez, SZ);
@@ -353,9 +351,9 @@ struct CellBatch {
         put(G.x, ex); put(G.y, ey); put(G.z, ez);
         _mm256_storeu_pd(&G.sx[n], SX); _mm256_storeu_pd(&G.sy[n], SY); _mm256_storeu_pd(&G.sz[n], SZ);
         const __m128i wperm = _mm_load_si128((const __m128i*)COMPRESS.words[in]);
-        _mm_storeu_si128((__m128i*)&G.k[n], _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(idx), wperm)));
+        const __m128i js = _mm_loadu_si128((const __m128i*)&j[e]);
+        _mm_storeu_si128((__m128i*)&G.j[n], _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(js), wperm)));
         n += __builtin_popcount((unsigned)in);
-        idx = _mm_add_epi32(idx, four);
       }
 #endif
       for (; e < end; ++e) {
@@ -363,7 +361,7 @@ struct CellBatch {
         const double gx = std::max({0.0, G.lo[0] - px, px - G.hi[0]});
         const double gy = std::max({0.0, G.lo[1] - py, py - G.hi[1]});
         const double gz = std::max({0.0, G.lo[2] - pz, pz - G.hi[2]});
-        G.k[n] = (uint32_t)e;
+        G.j[n] = j[e];
         G.x[n] = x[e]; G.y[n] = y[e]; G.z[n] = z[e];
         G.sx[n] = sx; G.sy[n] = sy; G.sz[n] = sz;
         n += gx * gx + gy * gy + gz * gz < keep2;

@@ -129,13 +129,14 @@ struct Solver {
     const double* xi = &p.pos(i, 0);
     if (R <= s.batch.radius) {
       s.reserve(s.batch.size() + LANES);  // select writes up to 8 past its last hit; padding
-      if (s.group >= 0 && R <= s.batch.groups[s.group].R)
-        s.n = s.batch.select_group(s.batch.groups[s.group], xi, R, s.k.data(), s.dx.data(), s.dy.data(),
+      if (s.group >= 0 && R <= s.batch.groups[s.group].R) {
+        s.n = s.batch.select_group(s.batch.groups[s.group], xi, R, s.j.data(), s.dx.data(), s.dy.data(),
                                    s.dz.data(), s.r2.data());
-      else
+      } else {
         s.n = s.batch.select(xi, R, cfg.dim, s.k.data(), s.dx.data(), s.dy.data(), s.dz.data(),
                              s.r2.data(), cfg.simd);
-      for (int64_t c = 0; c < s.n; ++c) s.j[c] = s.batch.j[s.k[c]];
+        for (int64_t c = 0; c < s.n; ++c) s.j[c] = s.batch.j[s.k[c]];
+      }
     } else {
       s.n = 0;
       for_each_neighbour(cells, p.pos, i, R, s.walk, [&](int64_t j, const double* d, double r2) {
