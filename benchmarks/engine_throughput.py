@@ -33,6 +33,10 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
+# numpy's and scipy's OpenBLAS each keep a thread that spins for a while after a
+# BLAS call (the scene builds make some); on 2 cores it takes time from the
+# engine's threads. The engine does no BLAS: one BLAS thread is enough.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 if str(HERE) not in sys.path:
     sys.path.insert(0, str(HERE))
 
