@@ -15,8 +15,10 @@ namespace sph {
 
 // Finest rung the integer tick clock can represent.
 constexpr int TICK_BITS = 40;
-// The time of `ticks` of the 2^TICK_BITS ticks of a base step of dDelta.
-inline double ticks_to_time(int64_t ticks, double dDelta) { return dDelta * std::ldexp((double)ticks, -TICK_BITS); }
+// The time of `ticks` of the 2^TICK_BITS ticks of a base step of dDelta. A
+// product with 2^-TICK_BITS is exact, as ldexp is, and no libm call per particle.
+constexpr double TICK = 1.0 / double(int64_t(1) << TICK_BITS);
+inline double ticks_to_time(int64_t ticks, double dDelta) { return dDelta * ((double)ticks * TICK); }
 
 int rung_limit(const Config& cfg);
 int rung_from_dt(double dt, double dDelta, const Config& cfg);
