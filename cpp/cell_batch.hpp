@@ -63,8 +63,9 @@ struct CellBatch {
 
   // The candidates a few nearby particles share: every batch entry within R of
   // their bounding box (a hair more, for rounding), each with its segment's shift
-  // and particle index, in batch order. A member's search of these finds what select() finds, in the
-  // same order, from a few times fewer entries than the cell's segments hold.
+  // and particle index, in batch order. A member's search of these finds what
+  // select() finds, in the same order, from a few times fewer entries than the
+  // cell's segments hold.
   struct Group {
     double R = 0;
     double lo[3], hi[3];
