@@ -39,6 +39,22 @@ struct CompressTable {
   }
 };
 inline constexpr CompressTable COMPRESS{};
+
+// The lanes a 4-bit mask selects, stored to the front of an output: all 4 lanes
+// are written, so the output needs room for 4 past its last entry.
+struct Compress4 {
+  __m256i doubles;
+  __m128i words;
+  explicit Compress4(int mask)
+      : doubles(_mm256_load_si256((const __m256i*)COMPRESS.doubles[mask])),
+        words(_mm_load_si128((const __m128i*)COMPRESS.words[mask])) {}
+  void store(double* out, __m256d v) const {
+    _mm256_storeu_pd(out, _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), doubles)));
+  }
+  void store(uint32_t* out, __m128i v) const {
+    _mm_storeu_si128((__m128i*)out, _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(v), words)));
+  }
+};
 #endif
 
 struct CellBatch {
@@ -242,14 +258,9 @@ struct CellBatch {
       const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
                                        _mm256_mul_pd(dz, dz));
       const int hit = _mm256_movemask_pd(_mm256_cmp_pd(r2, RR, _CMP_LT_OQ));
-      const __m256i perm = _mm256_load_si256((const __m256i*)COMPRESS.doubles[hit]);
-      auto put = [&](double* out, __m256d v) {
-        _mm256_storeu_pd(out + n, _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), perm)));
-      };
-      put(out_dx, dx); put(out_dy, dy); put(out_dz, dz); put(out_r2, r2);
-      const __m128i wperm = _mm_load_si128((const __m128i*)COMPRESS.words[hit]);
-      const __m128i js = _mm_loadu_si128((const __m128i*)&G.j[e]);
-      _mm_storeu_si128((__m128i*)(out_j + n), _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(js), wperm)));
+      const Compress4 hits(hit);
+      hits.store(out_dx + n, dx); hits.store(out_dy + n, dy); hits.store(out_dz + n, dz); hits.store(out_r2 + n, r2);
+      hits.store(out_j + n, _mm_loadu_si128((const __m128i*)&G.j[e]));
       n += __builtin_popcount((unsigned)hit);
     }
     const int64_t first = whole;
@@ -345,15 +356,10 @@ struct CellBatch {
         const __m256d g2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(gx, gx), _mm256_mul_pd(gy, gy)),
                                          _mm256_mul_pd(gz, gz));
         const int in = _mm256_movemask_pd(_mm256_cmp_pd(g2, K2, _CMP_LT_OQ));
-        const __m256i perm = _mm256_load_si256((const __m256i*)COMPRESS.doubles[in]);
-        auto put = [&](std::vector<double>& out, __m256d v) {
-          _mm256_storeu_pd(&out[n], _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), perm)));
-        };
-        put(G.x, ex); put(G.y, ey); put(G.z, ez);
+        const Compress4 kept(in);
+        kept.store(&G.x[n], ex); kept.store(&G.y[n], ey); kept.store(&G.z[n], ez);
+        kept.store(&G.j[n], _mm_loadu_si128((const __m128i*)&j[e]));
         _mm256_storeu_pd(&G.sx[n], SX); _mm256_storeu_pd(&G.sy[n], SY); _mm256_storeu_pd(&G.sz[n], SZ);
-        const __m128i wperm = _mm_load_si128((const __m128i*)COMPRESS.words[in]);
-        const __m128i js = _mm_loadu_si128((const __m128i*)&j[e]);
-        _mm_storeu_si128((__m128i*)&G.j[n], _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(js), wperm)));
         n += __builtin_popcount((unsigned)in);
       }
 #endif
@@ -435,13 +441,9 @@ struct CellBatch {
       const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
                                        _mm256_mul_pd(dz, dz));
       const int hit = _mm256_movemask_pd(_mm256_cmp_pd(r2, RR, _CMP_LT_OQ)) & live;
-      const __m256i perm = _mm256_load_si256((const __m256i*)COMPRESS.doubles[hit]);
-      auto put = [&](double* out, __m256d v) {
-        _mm256_storeu_pd(out + n, _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), perm)));
-      };
-      put(out_dx, dx); put(out_dy, dy); put(out_dz, dz); put(out_r2, r2);
-      const __m128i wperm = _mm_load_si128((const __m128i*)COMPRESS.words[hit]);
-      _mm_storeu_si128((__m128i*)(out_k + n), _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(idx), wperm)));
+      const Compress4 hits(hit);
+      hits.store(out_dx + n, dx); hits.store(out_dy + n, dy); hits.store(out_dz + n, dz); hits.store(out_r2 + n, r2);
+      hits.store(out_k + n, idx);
       n += __builtin_popcount((unsigned)hit);
       idx = _mm_add_epi32(idx, four);
     }
