@@ -57,6 +57,16 @@ struct Compress4 {
 };
 #endif
 
+// The squared distance between boxes a and b along the first dim axes (0 if they overlap).
+inline double box_gap2(const double* alo, const double* ahi, const double* blo, const double* bhi, int dim) {
+  double gap2 = 0.0;
+  for (int k = 0; k < dim; ++k) {
+    const double g = std::max({0.0, blo[k] - ahi[k], alo[k] - bhi[k]});
+    gap2 += g * g;
+  }
+  return gap2;
+}
+
 struct CellBatch {
   // One near cell: its slice of the arrays, its periodic shift and extent.
   struct Segment {
@@ -65,6 +75,17 @@ struct CellBatch {
     double slabs_per_x;                  // XBINS / the cell's width along x
     double shift[3];
     double lo[3], hi[3];
+    // The entries [first, last) of the x slabs within reach of a point with x in
+    // [xlo, xhi]: a particle's x is within skin of its slab at the build (a hair
+    // more for the rounding of the shifted frame), and reach includes the skin.
+    void slab_range(double xlo, double xhi, double reach, int64_t& first, int64_t& last) const {
+      const int top = CellList::XBINS - 1;
+      const double span = reach * slabs_per_x + 1e-9;
+      const int b0 = std::min(std::max((int)std::floor((xlo - lo[0]) * slabs_per_x - span), 0), top);
+      const int b1 = std::min(std::max((int)std::floor((xhi - lo[0]) * slabs_per_x + span), 0), top);
+      first = slab[b0];
+      last = slab[b1 + 1];
+    }
   };
   std::vector<Segment> segments;
   std::vector<int32_t> in_reach;             // the segments select() looks at (focus())
@@ -225,16 +246,13 @@ struct CellBatch {
     cells.cell_coords(c, cc);
     const double walk = radius + 2 * skin;
     in_reach.clear();
-    for (size_t k = 0; k < segments.size(); ++k) {
-      const Segment& s = segments[k];
-      double gap2 = 0.0;
-      for (int a = 0; a < cells.dim; ++a) {
-        const double lo = -0.5 * cells.box[a] + cc[a] * cells.width[a], hi = lo + cells.width[a];
-        const double g = std::max({0.0, s.lo[a] - hi, lo - s.hi[a]});
-        gap2 += g * g;
-      }
-      if (gap2 < walk * walk) in_reach.push_back((int32_t)k);
+    double lo[3], hi[3];  // the cell's box
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = -0.5 * cells.box[a] + cc[a] * cells.width[a];
+      hi[a] = lo[a] + cells.width[a];
     }
+    for (size_t k = 0; k < segments.size(); ++k)
+      if (box_gap2(lo, hi, segments[k].lo, segments[k].hi, cells.dim) < walk * walk) in_reach.push_back((int32_t)k);
   }
 
   // select() for a member of group G (R <= G.R): the same entries, d and r2, bit
@@ -286,19 +304,9 @@ struct CellBatch {
     int64_t n = 0;
     for (const int32_t sk : in_reach) {
       const Segment& s = segments[sk];
-      double gap2 = 0.0;
-      for (int k = 0; k < dim; ++k) {
-        const double g = xi[k] < s.lo[k] ? s.lo[k] - xi[k] : (xi[k] > s.hi[k] ? xi[k] - s.hi[k] : 0.0);
-        gap2 += g * g;
-      }
-      if (gap2 >= reach * reach) continue;
-      // Only the x slabs within reach: a particle's x is within skin of its slab
-      // at the build (a hair more for the rounding of the shifted frame).
-      const int last = CellList::XBINS - 1;
-      const double at = (xi[0] - s.lo[0]) * s.slabs_per_x, span = reach * s.slabs_per_x + 1e-9;
-      const int b0 = std::min(std::max((int)std::floor(at - span), 0), last);
-      const int b1 = std::min(std::max((int)std::floor(at + span), 0), last);
-      const int64_t begin = s.slab[b0], end = s.slab[b1 + 1];
+      if (box_gap2(xi, xi, s.lo, s.hi, dim) >= reach * reach) continue;
+      int64_t begin, end;  // only the x slabs within reach
+      s.slab_range(xi[0], xi[0], reach, begin, end);
       if (begin == end) continue;
       n = select_shifted(xi, R2, s, begin, end, n, out_k, out_dx, out_dy, out_dz, out_r2, simd);
     }
@@ -325,21 +333,11 @@ struct CellBatch {
     int64_t n = 0;
     for (const int32_t sk : in_reach) {
       const Segment& s = segments[sk];
-      double gap2 = 0.0;
-      for (int a = 0; a < dim; ++a) {
-        const double g = std::max({0.0, s.lo[a] - G.hi[a], G.lo[a] - s.hi[a]});
-        gap2 += g * g;
-      }
-      if (gap2 >= reach * reach) continue;
-      // The slabs select() scans for a member at the box's low and high x, and between.
-      const int last = CellList::XBINS - 1;
-      const double span = reach * s.slabs_per_x + 1e-9;
-      const double at_lo = (G.lo[0] - s.lo[0]) * s.slabs_per_x, at_hi = (G.hi[0] - s.lo[0]) * s.slabs_per_x;
-      const int b0 = std::min(std::max((int)std::floor(at_lo - span), 0), last);
-      const int b1 = std::min(std::max((int)std::floor(at_hi + span), 0), last);
+      if (box_gap2(G.lo, G.hi, s.lo, s.hi, dim) >= reach * reach) continue;
+      // Every slab select() scans for a member anywhere in the box.
+      int64_t e, end;
+      s.slab_range(G.lo[0], G.hi[0], reach, e, end);
       const double sx = s.shift[0], sy = s.shift[1], sz = s.shift[2];
-      int64_t e = s.slab[b0];
-      const int64_t end = s.slab[b1 + 1];
 #ifdef __AVX2__
       // Four at a time, the kept entries moved to the front by the table
       // permutation (the arrays have room for 4 past the last).
