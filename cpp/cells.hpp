@@ -114,8 +114,6 @@ void CellList::max_filter(std::vector<T>& f, int reach) const {
   }
 }
 
-// Minimum-image separation along each periodic axis (positions inside the box).
-// Exactly antisymmetric in i, j.
 // The minimum image of a difference d along an axis of length L (|d| < 3L/2):
 // a shift, not rounding, which is exact and cheaper; as selects, it vectorises.
 inline double min_image(double d, double L) {
@@ -123,6 +121,8 @@ inline double min_image(double d, double L) {
   return d > half ? d - L : (d < -half ? d + L : d);
 }
 
+// Minimum-image separation along each periodic axis (positions inside the box).
+// Exactly antisymmetric in i, j.
 inline void separation(const double* xi, const double* xj, const double* box, int dim, double* d) {
   for (int k = 0; k < 3; ++k) d[k] = k < dim ? min_image(xi[k] - xj[k], box[k]) : 0.0;
 }

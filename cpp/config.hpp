@@ -27,6 +27,14 @@ inline int thread_index() {
   return 0;
 #endif
 }
+// The threads the next parallel regions have: n, or as OpenMP decides if n <= 0.
+inline void use_threads(int n) {
+#ifdef _OPENMP
+  if (n > 0) omp_set_num_threads(n);
+#else
+  (void)n;
+#endif
+}
 // The threads the next parallel region will have.
 inline int thread_limit() {
 #ifdef _OPENMP

@@ -5,10 +5,6 @@
 #include <cmath>
 #include <sstream>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
-
 #include "density.hpp"
 #include "forces.hpp"
 #include "neighbours.hpp"
@@ -64,9 +60,7 @@ Simulation::Simulation(const Vec3Array& pos, const Vec3Array& vel, const ScalarA
   if (n >= (int64_t(1) << 32)) throw std::invalid_argument("more than 2^32 - 1 particles");
   if (pos.rows() != n || vel.rows() != n || u.size() != n)
     throw std::invalid_argument("pos, vel, mass and u must have the same length");
-#ifdef _OPENMP
-  if (cfg.threads > 0) omp_set_num_threads(cfg.threads);
-#endif
+  use_threads(cfg.threads);
   eos_.gamma = cfg.gamma;
   eos_.isentropic = cfg.isentropic;
   p_.resize(n);
@@ -392,9 +386,7 @@ StepStats Simulation::step(double dDelta) {
   std::copy(phase_seconds_, phase_seconds_ + PHASE_COUNT, phase_before);
   // Each engine keeps its own thread count: another engine in this process (a
   // benchmark alternating 1 and 2 threads) may have set a different one since.
-#ifdef _OPENMP
-  if (cfg_.threads > 0) omp_set_num_threads(cfg_.threads);
-#endif
+  use_threads(cfg_.threads);
   StepStats st;
   st.threads = thread_limit();
   const int64_t n = p_.size();
