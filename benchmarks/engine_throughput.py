@@ -160,6 +160,15 @@ def case_name(kind: str, size: int, n_smooth=None) -> str:
     return f"{kind}:{size}" + ("" if n_smooth is None else f":{n_smooth:g}")
 
 
+def time_window(scene: scenes.Scene, eng, steps: int) -> dict:
+    """``window_metrics`` of ``steps`` base steps of ``eng``, with the threads they ran with."""
+    cpu = time.process_time()
+    records = [eng.step(scene.dDelta) for _ in range(steps)]
+    w = window_metrics(records, time.process_time() - cpu)
+    w["threads_used"] = max(r.threads for r in records)
+    return w
+
+
 def measure(scene: scenes.Scene, threads: int, *, steps: int = 2, repeats: int = 3, warmup: int = 1) -> dict:
     """Time ``repeats`` windows of ``steps`` base steps of ``scene`` after ``warmup`` steps.
 
@@ -172,11 +181,7 @@ def measure(scene: scenes.Scene, threads: int, *, steps: int = 2, repeats: int =
     eng = scene.engine(threads)
     for _ in range(warmup):
         eng.step(scene.dDelta)
-    windows = []
-    for _ in range(repeats):
-        cpu = time.process_time()
-        records = [eng.step(scene.dDelta) for _ in range(steps)]
-        windows.append(window_metrics(records, time.process_time() - cpu))
+    windows = [time_window(scene, eng, steps) for _ in range(repeats)]
     rss_after = rss_bytes()
     out = {name: spread([w[name] for w in windows]) for name in SUMMARISED}
     last = windows[-1]
@@ -216,11 +221,7 @@ def measure_alternated(cases, *, steps: int = 2, rounds: int = 5, warmup: int = 
     for r in range(rounds):
         order = range(len(cases)) if r % 2 == 0 else reversed(range(len(cases)))
         for k in order:
-            scene, eng = cases[k][0], engines[k]
-            cpu = time.process_time()
-            records = [eng.step(scene.dDelta) for _ in range(steps)]
-            windows[k].append(window_metrics(records, time.process_time() - cpu))
-            windows[k][-1]["threads_used"] = max(r.threads for r in records)
+            windows[k].append(time_window(cases[k][0], engines[k], steps))
     rows = []
     for (scene, threads), ws in zip(cases, windows):
         row = {name: spread([w[name] for w in ws]) for name in SUMMARISED}
@@ -233,36 +234,41 @@ def measure_alternated(cases, *, steps: int = 2, rounds: int = 5, warmup: int = 
     return rows
 
 
+def child_env() -> dict:
+    """The environment for a child Python that runs the sphtest this process runs."""
+    import sphtest
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(Path(sphtest.__file__).resolve().parents[1]),
+                                                      env.get("PYTHONPATH")]))
+    return env
+
+
+def _run_self(args: list, timeout: float):
+    """This script with ``args`` in a fresh Python: (its JSON output, None) or (None, its last error line)."""
+    cmd = [sys.executable, str(Path(__file__).resolve()), *args, "--json", "-"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=child_env(), timeout=timeout)
+    if proc.returncode != 0:
+        return None, (proc.stderr.strip().splitlines() or ["exit %d" % proc.returncode])[-1]
+    return json.loads(proc.stdout), None
+
+
 def alternated_in_subprocess(specs, *, steps: int, rounds: int, warmup: int = 1, timeout: float = 3600) -> list:
     """``measure_alternated`` of [(kind, size, n_smooth, threads)] in a fresh Python process."""
-    cmd = [sys.executable, str(Path(__file__).resolve()), "--alternate",
-           *[f"{case_name(k, s, ns)}@{t}" for k, s, ns, t in specs],
-           "--steps", str(steps), "--repeats", str(rounds), "--warmup", str(warmup), "--json", "-"]
-    env = dict(os.environ)
-    import sphtest  # the child runs the sphtest this process runs
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(Path(sphtest.__file__).resolve().parents[1]), env.get("PYTHONPATH")]))
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
-    if proc.returncode != 0:
-        return [{"scene": case_name(k, s, ns), "threads": t,
-                 "error": (proc.stderr.strip().splitlines() or ["exit %d" % proc.returncode])[-1]}
-                for k, s, ns, t in specs]
-    return json.loads(proc.stdout)
+    out, error = _run_self(["--alternate", *[f"{case_name(k, s, ns)}@{t}" for k, s, ns, t in specs],
+                            "--steps", str(steps), "--repeats", str(rounds), "--warmup", str(warmup)], timeout)
+    if error is not None:
+        return [{"scene": case_name(k, s, ns), "threads": t, "error": error} for k, s, ns, t in specs]
+    return out
 
 
 def measure_in_subprocess(kind: str, size: int, n_smooth, threads: int, *, steps: int, repeats: int,
                           warmup: int = 1, timeout: float = 3600) -> dict:
     """``measure`` in a fresh Python process (so peak memory is this case's own)."""
-    cmd = [sys.executable, str(Path(__file__).resolve()), "--case", case_name(kind, size, n_smooth),
-           "--threads", str(threads), "--steps", str(steps), "--repeats", str(repeats), "--warmup", str(warmup),
-           "--json", "-"]
-    env = dict(os.environ)
-    import sphtest  # the child runs the sphtest this process runs
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(Path(sphtest.__file__).resolve().parents[1]), env.get("PYTHONPATH")]))
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
-    if proc.returncode != 0:
-        return {"scene": case_name(kind, size, n_smooth), "threads": threads,
-                "error": (proc.stderr.strip().splitlines() or ["exit %d" % proc.returncode])[-1]}
-    return json.loads(proc.stdout)
+    out, error = _run_self(["--case", case_name(kind, size, n_smooth), "--threads", str(threads),
+                            "--steps", str(steps), "--repeats", str(repeats), "--warmup", str(warmup)], timeout)
+    if error is not None:
+        return {"scene": case_name(kind, size, n_smooth), "threads": threads, "error": error}
+    return out
 
 
 def cases(big: bool = False) -> list:

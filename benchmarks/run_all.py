@@ -84,9 +84,7 @@ def pipeline_cost(threads: int = 0, steps: int = 2) -> dict:
     with tempfile.TemporaryDirectory(prefix="sphtest-bench-") as tmp:
         prefix = Path(tmp) / "tube"
         common.write_ic(prefix, scene.ic)
-        env = dict(os.environ)
-        import sphtest  # the child runs the sphtest this process runs
-        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(Path(sphtest.__file__).resolve().parents[1]), env.get("PYTHONPATH")]))
+        env = et.child_env()
         cmd = [sys.executable, "-m", "sphtest.cli", "run", "tube.par", "--set", f"nSteps={steps}",
                "--set", f"iOutInterval={steps}", "--threads", str(threads), "--quiet"]
         load_before = et.load_average()
