@@ -115,8 +115,7 @@ def find(rows, kind_name_prefix: str, threads: int):
 
 def round_ratios(alternated, prefix: str, threads_a: int, threads_b: int) -> list:
     """us/update of threads_a over threads_b within each alternated round of a scene."""
-    a, b = (next((r for r in alternated if "error" not in r and r["scene"].startswith(prefix) and r["threads"] == t),
-                 None) for t in (threads_a, threads_b))
+    a, b = find(alternated, prefix, threads_a), find(alternated, prefix, threads_b)
     return [x / y for x, y in zip(a["per_round"], b["per_round"])] if a and b else []
 
 
@@ -169,8 +168,8 @@ def evaluate_goals(rows, peers=None, alternated=()) -> list:
     rounds = list(zip(*[r["per_round"] for r in lattices])) if len(lattices) > 1 else []
     flats = [max(v) / min(v) - 1.0 for v in rounds]
     flat = statistics.median(flats) if flats else separate
-    sides = sorted(costs) if not lattices else sorted(r["n"] for r in lattices)
-    span = "16^3 to 64^3" if (64 in costs or 262144 in sides) else "16^3 to 32^3 only (--quick)"
+    has_64 = 64 in costs or any(r["n"] == 64 ** 3 for r in lattices)
+    span = "16^3 to 64^3" if has_64 else "16^3 to 32^3 only (--quick)"
     # 16^3 (4096 particles) runs from cache: the larger pair alone shows the scaling itself.
     large = (f"; 32^3 to 64^3: {costs[64] / costs[32] - 1.0:+.0%}" if 32 in costs and 64 in costs else "")
     medians = ", ".join(f"{r['us_per_update']['median']:.2f}" for r in lattices)
