@@ -118,6 +118,7 @@ PYBIND11_MODULE(_engine, m) {
              }
              return stats_dict(st);
            }, py::arg("dDelta"))
+      .def("marked_for", &Simulation::marked_for, py::arg("active"))
       .def("set_u", &Simulation::set_u, py::arg("u"))
       .def("set_vel", &Simulation::set_vel, py::arg("vel"))
       .def("totals", [](const Simulation& s) {

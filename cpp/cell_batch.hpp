@@ -294,6 +294,28 @@ struct CellBatch {
     return n;
   }
 
+  // Whether hit(k, r2) holds for a batch entry k closer than R to point xi
+  // (R <= radius), testing entries in select()'s order with its r2 and stopping
+  // at the first: a yes-or-no search that ends early where a hit is likely.
+  template <typename Hit>
+  bool any_within(const double* xi, double R, int dim, Hit hit) const {
+    const double R2 = R * R, reach = R + skin;
+    const double x0 = xi[0], y0 = xi[1], z0 = xi[2];
+    for (const int32_t sk : in_reach) {
+      const Segment& s = segments[sk];
+      if (box_gap2(xi, xi, s.lo, s.hi, dim) >= reach * reach) continue;
+      int64_t begin, end;
+      s.slab_range(xi[0], xi[0], reach, begin, end);
+      const double sx = s.shift[0], sy = s.shift[1], sz = s.shift[2];
+      for (int64_t k = begin; k < end; ++k) {
+        const double dx = (x0 - x[k]) - sx, dy = (y0 - y[k]) - sy, dz = (z0 - z[k]) - sz;
+        const double r2 = dx * dx + dy * dy + dz * dz;  // = norm2(d), as select() has it
+        if (r2 < R2 && hit(k, r2)) return true;
+      }
+    }
+    return false;
+  }
+
   // The batch entries k closer than R to point xi (R <= radius), in batch order,
   // with d = x_i - x_j (minimum image, computed as (x_i - x_j) - shift so that it
   // is bit for bit what separation() gives) and r2 = norm2(d). Returns their number.

@@ -377,19 +377,114 @@ struct Solver {
 
 }  // namespace
 
+namespace {
+
+// One thread's buffers for the marking.
+struct MarkScratch {
+  CellBatch batch;
+  std::vector<CellList::Near> near;
+  std::vector<uint32_t> k;
+  std::vector<double> dx, dy, dz, r2;
+};
+
+// The active particles of cell c mark every j with r < max(H_i, H_j), appending
+// the ones not yet marked to `mine`. No H_j around the cell exceeds its reach.
+void mark_from_active_cell(Particles& p, const CellList& cells, int64_t c, double Hmax, MarkScratch& s,
+                           std::vector<uint32_t>& mine) {
+  const double* fball = p.fball.data();
+  const double reach = cells.reach[c];
+  CellBatch& batch = s.batch;
+  batch.build(cells, p.pos, c, std::max(Hmax, reach), fball);
+  const size_t room = batch.size() + 8;
+  if (s.k.size() < room) { s.k.resize(room); s.dx.resize(room); s.dy.resize(room); s.dz.resize(room); s.r2.resize(room); }
+  for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
+    const int64_t i = cells.index[q];
+    if (!p.active[i]) continue;
+    const double Hi = fball[i], Hi2 = Hi * Hi;
+    const int64_t hits = batch.select(&p.pos(i, 0), std::max(Hi, reach), cells.dim, s.k.data(), s.dx.data(),
+                                      s.dy.data(), s.dz.data(), s.r2.data());
+    for (int64_t h = 0; h < hits; ++h) {
+      const double Hj = batch.h[s.k[h]], r2 = s.r2[h];
+      if (!(r2 < Hi2 || r2 < Hj * Hj)) continue;
+      const uint32_t j = batch.j[s.k[h]];
+      // Each particle listed once (or, when two threads race to it, twice: unique after).
+      uint8_t seen;
+#pragma omp atomic read
+      seen = p.needs_density[j];
+      if (seen) continue;
+#pragma omp atomic write
+      p.needs_density[j] = 1;
+      mine.push_back(j);
+    }
+  }
+}
+
+// Each inactive particle i of cell c is marked if an active j has r < max(H_i, H_j)
+// (and r < max(H_i, reach), select()'s test when the active side searches): the
+// answer found by the cheapest search that can give it, all searches exact.
+void mark_inactive_cell(Particles& p, const CellList& cells, int64_t c, double Hmax,
+                        const std::vector<uint8_t>& cell_has_active, MarkScratch& s) {
+  const double* fball = p.fball.data();
+  const double reach = cells.reach[c];
+  auto decides = [&](double d2, double Hi, double Hj) {
+    const double R = std::max(Hi, reach);
+    return d2 < R * R && (d2 < Hi * Hi || d2 < Hj * Hj);
+  };
+  // Most have an active particle in their own cell (the batch holds it unshifted,
+  // with this d2). Only this thread writes the flags of c's particles.
+  bool rest = false;
+  for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
+    const int64_t i = cells.index[q];
+    if (p.active[i]) continue;
+    const double* xi = &p.pos(i, 0);
+    bool hit = false;
+    for (int64_t q2 = cells.start[c]; q2 < cells.start[c + 1] && !hit; ++q2) {
+      const int64_t j = cells.index[q2];
+      if (!p.active[j]) continue;
+      const double* xj = &p.pos(j, 0);
+      const double dx = xi[0] - xj[0], dy = xi[1] - xj[1], dz = xi[2] - xj[2];
+      hit = decides(dx * dx + dy * dy + dz * dz, fball[i], fball[j]);
+    }
+    p.needs_density[i] = hit;
+    rest |= !hit;
+  }
+  if (!rest) return;
+  // None active in the cells a batch would copy (a tube's quiet side): none marked.
+  const double radius = std::max(Hmax, reach);
+  int cc[3];
+  cells.cell_coords(c, cc);
+  cells.cells_near(cc, radius + 2 * cells.skin, s.near);  // the walk of build()
+  if (std::none_of(s.near.begin(), s.near.end(), [&](const CellList::Near& nc) { return cell_has_active[nc.cell] != 0; }))
+    return;
+  CellBatch& batch = s.batch;
+  batch.build(cells, p.pos, c, radius, fball);
+  for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
+    const int64_t i = cells.index[q];
+    if (p.active[i] || p.needs_density[i]) continue;
+    const double Hi = fball[i];
+    p.needs_density[i] = batch.any_within(&p.pos(i, 0), std::max(Hi, reach), cells.dim, [&](int64_t e, double d2) {
+      return p.active[batch.j[e]] && decides(d2, Hi, batch.h[e]);
+    });
+  }
+}
+
+}  // namespace
+
 void mark_density_needs(Particles& p, const CellList& cells) {
   const int64_t n = p.size(), nactive = (int64_t)p.active_list.size();
   // From whichever side is smaller: the active particles mark their neighbours,
   // or each inactive particle looks for an active one. The same set either way.
   const bool from_active = 2 * nactive <= n;
+  std::vector<uint8_t> cell_has_active;
   if (from_active) {
     for (uint32_t i : p.density_list) p.needs_density[i] = 0;  // the last substep's marks
   } else {
     for (int64_t i = 0; i < n; ++i) p.needs_density[i] = p.active[i];
+    cell_has_active.assign(cells.ncells(), 0);
+    for (uint32_t i : p.active_list) cell_has_active[cells.cell_of[i]] = 1;
   }
   // The cells to search from: those of the active particles, or every cell.
-  std::vector<int64_t> todo = from_active ? cells_of(p.active_list, cells) : std::vector<int64_t>();
-  if (!from_active) todo = cells.morton;
+  const std::vector<int64_t> todo = from_active ? cells_of(p.active_list, cells) : cells.morton;
   const int64_t ntodo = (int64_t)todo.size();
   const double* fball = p.fball.data();
   std::vector<ThreadVector<uint32_t>> marked;  // per thread, from_active
@@ -398,10 +493,7 @@ void mark_density_needs(Particles& p, const CellList& cells) {
     const int nt = thread_count(), tid = thread_index();
 #pragma omp single
     marked.resize(nt);
-    std::vector<uint32_t>& mine = marked[tid];
-    CellBatch batch;
-    std::vector<uint32_t> k;
-    std::vector<double> dx, dy, dz, r2;
+    MarkScratch s;
 #pragma omp for schedule(dynamic, 4)
     for (int64_t t = 0; t < ntodo; ++t) {
       const int64_t c = todo[t];
@@ -409,36 +501,8 @@ void mark_density_needs(Particles& p, const CellList& cells) {
       const double Hmax = cell_max(cells, c, [&](int64_t i) { return (bool)p.active[i] == from_active; },
                                    [&](int64_t i) { return fball[i]; });
       if (Hmax == 0.0) continue;
-      // Pairs with r < H_i or r < H_j: no H_j around this cell exceeds its reach.
-      const double reach = cells.reach[c];
-      batch.build(cells, p.pos, c, std::max(Hmax, reach), fball);
-      const size_t room = batch.size() + 8;
-      if (k.size() < room) { k.resize(room); dx.resize(room); dy.resize(room); dz.resize(room); r2.resize(room); }
-      for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
-        const int64_t i = cells.index[q];
-        if ((bool)p.active[i] != from_active) continue;
-        const double Hi = fball[i], Hi2 = Hi * Hi;
-        const int64_t hits = batch.select(&p.pos(i, 0), std::max(Hi, reach), cells.dim, k.data(),
-                                          dx.data(), dy.data(), dz.data(), r2.data());
-        for (int64_t h = 0; h < hits; ++h) {
-          const double Hj = batch.h[k[h]];
-          if (!(r2[h] < Hi2 || r2[h] < Hj * Hj)) continue;
-          const uint32_t j = batch.j[k[h]];
-          if (from_active) {
-            // Each particle listed once (or, when two threads race to it, twice: unique below).
-            uint8_t seen;
-#pragma omp atomic read
-            seen = p.needs_density[j];
-            if (seen) continue;
-#pragma omp atomic write
-            p.needs_density[j] = 1;
-            mine.push_back(j);
-          } else if (p.active[j]) {
-            p.needs_density[i] = 1;  // only this thread writes i's flag
-            break;
-          }
-        }
-      }
+      if (from_active) mark_from_active_cell(p, cells, c, Hmax, s, marked[tid]);
+      else mark_inactive_cell(p, cells, c, Hmax, cell_has_active, s);
     }
   }
   p.density_list.clear();

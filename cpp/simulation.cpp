@@ -262,6 +262,21 @@ void Simulation::compute_forces() {
   forces_ready_ = true;
 }
 
+std::vector<uint8_t> Simulation::marked_for(const std::vector<uint8_t>& active) {
+  if ((int64_t)active.size() != p_.size()) throw std::invalid_argument("marked_for: wrong length");
+  if (!density_ready_) compute_density();
+  rebuild_cells();
+  cells_.set_hmax(p_.fball);
+  for (int64_t i = 0; i < p_.size(); ++i) p_.active[i] = active[i] != 0;
+  p_.list_active();
+  mark_density_needs(p_, cells_);
+  std::vector<uint8_t> marked(p_.needs_density.begin(), p_.needs_density.end());
+  p_.set_all_active();
+  p_.set_all_need_density();
+  next_rung_ready_ = false;
+  return marked;
+}
+
 void Simulation::set_u(const ScalarArray& u) {
   if (u.size() != p_.size()) throw std::invalid_argument("set_u: wrong length");
   if (!density_ready_) compute_density();

@@ -52,6 +52,10 @@ class Simulation {
   void compute_forces();
   // Advance by one base step dDelta.
   StepStats step(double dDelta);
+  // The particles a substep with these active ones (internal order) would solve
+  // the density of: mark_density_needs on fresh cells, for tests. Leaves the
+  // particles all active again.
+  std::vector<uint8_t> marked_for(const std::vector<uint8_t>& active);
   // Replace u (internal order) at fixed density, e.g. to re-place particles on an isentrope.
   void set_u(const ScalarArray& u);
   void set_vel(const Vec3Array& vel);

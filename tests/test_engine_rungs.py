@@ -107,3 +107,45 @@ def test_restart_with_wake_ups_is_bit_identical_in_3d():
     vel *= 20.0
     mass[pos[:, 0] > 0] *= 4.0
     continued_equals_whole(pos, vel, mass, u, cfg)
+
+
+def marked_by_brute_force(pos, fball, box, dim, active):
+    """Active particles and every particle with an active one at r < max(H_i, H_j)."""
+    L = np.asarray(box[:dim])
+    tree = cKDTree(pos[:, :dim] + 0.5 * L, boxsize=L)
+    pairs = tree.query_pairs(fball.max(), output_type="ndarray")
+    d = pos[pairs[:, 0], :dim] - pos[pairs[:, 1], :dim]
+    d -= L * np.rint(d / L)
+    r = np.sqrt((d ** 2).sum(1))
+    near = pairs[r < np.maximum(fball[pairs[:, 0]], fball[pairs[:, 1]])]
+    marked = active.copy()
+    for i, j in (near.T, near[:, ::-1].T):
+        marked[i[active[j]]] = True
+    return marked
+
+
+@pytest.mark.parametrize("dim,thin", [(1, 1.0), (2, 0.25), (3, 1.0), (3, 0.25)])
+@pytest.mark.parametrize("active_set", ["few", "most", "slab"])
+def test_substep_solves_the_density_of_every_particle_an_active_one_reads(dim, thin, active_set):
+    """mark_density_needs picks the particles whose density a substep re-solves: the
+    active ones and all within r < max(H_i, H_j) of one. Few active ones mark their
+    neighbours; with most active (all but a few and a hole) each inactive one searches
+    (its own cell first) for an active one; a slab is a shock front's layout."""
+    rng = np.random.default_rng(11)
+    box = (1.0, thin, thin)
+    n = {1: 500, 2: 2000, 3: 5000}[dim]
+    pos = np.zeros((n, 3))
+    for k in range(dim):
+        pos[:, k] = (rng.random(n) - 0.5) * box[k]
+    mass = rng.uniform(0.5, 1.5, n) / n
+    cfg = EngineConfig(dim=dim, box=box, n_smooth={1: 6.0, 2: 20.0, 3: 40.0}[dim])
+    eng = Engine(pos, None, mass, 1.0, cfg)
+    eng.compute_density()
+    raw_pos, fball = np.array(eng.raw.pos), np.array(eng.raw.fball)
+    hole = np.abs(raw_pos[:, 0] + 0.25) < 0.15  # inactive, and wider than two supports
+    active = {"few": rng.random(n) < 0.05, "most": (rng.random(n) < 0.9) & ~hole,
+              "slab": np.abs(raw_pos[:, 0] - 0.2) < 0.08}[active_set]
+    marked = np.array(eng.raw.marked_for(active.astype(np.uint8)), dtype=bool)
+    expect = marked_by_brute_force(raw_pos, fball, box, dim, active)
+    assert 0 < (expect & ~active).sum() < (~active).sum()  # some inactive ones marked, not all
+    assert np.array_equal(marked, expect)
