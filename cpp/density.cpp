@@ -382,7 +382,6 @@ namespace {
 // One thread's buffers for the marking.
 struct MarkScratch {
   CellBatch batch;
-  std::vector<CellList::Near> near;
   std::vector<uint32_t> k;
   std::vector<double> dx, dy, dz, r2;
 };
@@ -423,7 +422,8 @@ void mark_from_active_cell(Particles& p, const CellList& cells, int64_t c, doubl
 // (and r < max(H_i, reach), select()'s test when the active side searches): the
 // answer found by the cheapest search that can give it, all searches exact.
 void mark_inactive_cell(Particles& p, const CellList& cells, int64_t c, double Hmax,
-                        const std::vector<uint8_t>& cell_has_active, MarkScratch& s) {
+                        const std::vector<uint8_t>& active_near, MarkScratch& s) {
+  if (!active_near[c]) return;  // (the flags are already 0)
   const double* fball = p.fball.data();
   const double reach = cells.reach[c];
   auto decides = [&](double d2, double Hi, double Hj) {
@@ -449,15 +449,8 @@ void mark_inactive_cell(Particles& p, const CellList& cells, int64_t c, double H
     rest |= !hit;
   }
   if (!rest) return;
-  // None active in the cells a batch would copy (a tube's quiet side): none marked.
-  const double radius = std::max(Hmax, reach);
-  int cc[3];
-  cells.cell_coords(c, cc);
-  cells.cells_near(cc, radius + 2 * cells.skin, s.near);  // the walk of build()
-  if (std::none_of(s.near.begin(), s.near.end(), [&](const CellList::Near& nc) { return cell_has_active[nc.cell] != 0; }))
-    return;
   CellBatch& batch = s.batch;
-  batch.build(cells, p.pos, c, radius, fball);
+  batch.build(cells, p.pos, c, std::max(Hmax, reach), fball);
   for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
     const int64_t i = cells.index[q];
     if (p.active[i] || p.needs_density[i]) continue;
@@ -475,13 +468,22 @@ void mark_density_needs(Particles& p, const CellList& cells) {
   // From whichever side is smaller: the active particles mark their neighbours,
   // or each inactive particle looks for an active one. The same set either way.
   const bool from_active = 2 * nactive <= n;
-  std::vector<uint8_t> cell_has_active;
+  std::vector<uint8_t> active_near;
   if (from_active) {
     for (uint32_t i : p.density_list) p.needs_density[i] = 0;  // the last substep's marks
   } else {
     for (int64_t i = 0; i < n; ++i) p.needs_density[i] = p.active[i];
-    cell_has_active.assign(cells.ncells(), 0);
-    for (uint32_t i : p.active_list) cell_has_active[cells.cell_of[i]] = 1;
+    // Whether a cell has an active particle within the cells any batch around it
+    // would copy (reach + 2 skin): most of a tube's quiet side has none, and
+    // skips its batches.
+    active_near.assign(cells.ncells(), 0);
+    for (uint32_t i : p.active_list) active_near[cells.cell_of[i]] = 1;
+    double walk = 0.0;
+    for (int64_t c = 0; c < cells.ncells(); ++c) walk = std::max({walk, cells.reach[c], cells.hmax[c]});
+    walk += 2 * cells.skin;
+    int span = 0;
+    for (int k = 0; k < cells.dim; ++k) span = std::max(span, (int)std::ceil(walk / cells.width[k]));
+    cells.max_filter(active_near, span);
   }
   // The cells to search from: those of the active particles, or every cell.
   const std::vector<int64_t> todo = from_active ? cells_of(p.active_list, cells) : cells.morton;
@@ -502,7 +504,7 @@ void mark_density_needs(Particles& p, const CellList& cells) {
                                    [&](int64_t i) { return fball[i]; });
       if (Hmax == 0.0) continue;
       if (from_active) mark_from_active_cell(p, cells, c, Hmax, s, marked[tid]);
-      else mark_inactive_cell(p, cells, c, Hmax, cell_has_active, s);
+      else mark_inactive_cell(p, cells, c, Hmax, active_near, s);
     }
   }
   p.density_list.clear();
