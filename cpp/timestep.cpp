@@ -19,7 +19,7 @@ int rung_from_dt(double dt, double dDelta, const Config& cfg) {
   // pkdgrav3: the smallest n with dDelta / 2^(n+1) <= dt.
   const int shift = cfg.pkdgrav_steps ? 1 : 0;
   int n = 0;
-  double step = std::ldexp(dDelta, -shift);  // dDelta / 2^(n + shift), halved exactly
+  double step = shift ? 0.5 * dDelta : dDelta;  // dDelta / 2^(n + shift), halved exactly (no libm call)
   while (n < limit && step > dt) {
     ++n;
     step *= 0.5;
