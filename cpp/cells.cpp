@@ -142,25 +142,42 @@ void CellList::set_hmax(const ScalarArray& fball) {
   for (int L = 0; L < 2; ++L) max_filter(level[L], L + 1);
   reach.resize(nc);
   for (int64_t c = 0; c < nc; ++c) reach[c] = std::max(level[0][c], level[1][c]);
-  std::vector<Near> near;
-  for (int64_t c : far) spread_reach(c, near);
+  for (int64_t c : far) spread_reach(c);
 }
 
-void CellList::spread_reach(int64_t c, std::vector<Near>& near) {
+void CellList::spread_reach(int64_t c) {
+  // The cells cells_near(c, hmax[c] + 2 skin_max) lists, by their wrapped
+  // indices alone (no images or extents are needed to raise a maximum).
   int cc[3];
   cell_coords(c, cc);
-  cells_near(cc, hmax[c] + 2 * skin_max, near);
-  for (const Near& nb : near) reach[nb.cell] = std::max(reach[nb.cell], hmax[c]);
+  const double radius = hmax[c] + 2 * skin_max;
+  int lo[3], hi[3];
+  for (int k = 0; k < 3; ++k) {
+    const int r = k < dim ? (int)std::ceil(radius / width[k]) : 0;
+    lo[k] = cc[k] - r;
+    hi[k] = cc[k] + r;
+  }
+  const double h = hmax[c];
+  auto wrap = [](int v, int n) { return ((v % n) + n) % n; };
+  for (int z = lo[2]; z <= hi[2]; ++z) {
+    const int wz = wrap(z, ncell[2]);
+    for (int y = lo[1]; y <= hi[1]; ++y) {
+      const int64_t row = cell_index(0, wrap(y, ncell[1]), wz);
+      for (int x = lo[0]; x <= hi[0]; ++x) {
+        double& r = reach[row + wrap(x, ncell[0])];
+        r = std::max(r, h);
+      }
+    }
+  }
 }
 
 void CellList::grow_hmax(const ScalarArray& fball, const std::vector<uint32_t>& changed) {
   if (!reach_valid) return;
-  std::vector<Near> near;
   for (uint32_t i : changed) {
     const int64_t c = cell_of[i];
     if (fball[i] <= hmax[c]) continue;
     hmax[c] = fball[i];
-    spread_reach(c, near);
+    spread_reach(c);
   }
 }
 

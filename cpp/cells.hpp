@@ -89,7 +89,7 @@ struct CellList {
   // The cell images within `radius` of the block of cells lo..hi (grid coordinates, inclusive).
   void cells_near(const int* lo, const int* hi, double radius, std::vector<Near>& out) const;
   // Raise reach to hmax[c] in every cell within hmax[c] + 2 skin_max of cell c.
-  void spread_reach(int64_t c, std::vector<Near>& scratch);
+  void spread_reach(int64_t c);
   // The ordering of particles by cell (for memory locality).
 };
 
