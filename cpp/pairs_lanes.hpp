@@ -8,6 +8,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#ifdef __AVX2__
+#include <immintrin.h>
+#endif
 
 #include "cells.hpp"
 #include "kernels.hpp"
@@ -71,11 +74,34 @@ void pair_sums_lanes(const ForceRecord& a, const ForceRecord* rec, const uint32_
   int64_t count = 0;
   for (int64_t b0 = 0; b0 < n; b0 += CHUNK) {
     const int m = (int)std::min<int64_t>(CHUNK, n - b0);
+#ifdef __AVX2__
+    // Four records at a time, each quarter (four fields) of them transposed in
+    // registers: a quarter of the loads and stores of a field-by-field copy.
+    static_assert(FIELDS == 16 && CHUNK % 4 == 0, "records are four quarters of four doubles");
+    for (int c = 0; c < m; c += 4) {  // m is a multiple of 8
+      const double* r0 = &rec[j[b0 + c]].x[0];
+      const double* r1 = &rec[j[b0 + c + 1]].x[0];
+      const double* r2 = &rec[j[b0 + c + 2]].x[0];
+      const double* r3 = &rec[j[b0 + c + 3]].x[0];
+      for (int q = 0; q < FIELDS; q += 4) {
+        const __m256d a = _mm256_load_pd(r0 + q), b = _mm256_load_pd(r1 + q);
+        const __m256d e = _mm256_load_pd(r2 + q), g = _mm256_load_pd(r3 + q);
+        const __m256d ab0 = _mm256_unpacklo_pd(a, b), ab1 = _mm256_unpackhi_pd(a, b);  // a0 b0 a2 b2, a1 b1 a3 b3
+        const __m256d eg0 = _mm256_unpacklo_pd(e, g), eg1 = _mm256_unpackhi_pd(e, g);
+        _mm256_store_pd(&f[q][c], _mm256_permute2f128_pd(ab0, eg0, 0x20));
+        _mm256_store_pd(&f[q + 1][c], _mm256_permute2f128_pd(ab1, eg1, 0x20));
+        _mm256_store_pd(&f[q + 2][c], _mm256_permute2f128_pd(ab0, eg0, 0x31));
+        _mm256_store_pd(&f[q + 3][c], _mm256_permute2f128_pd(ab1, eg1, 0x31));
+      }
+      for (int l = 0; l < 4; ++l) rj[c + l] = rung[j[b0 + c + l]];
+    }
+#else
     for (int c = 0; c < m; ++c) {
       const double* rc = &rec[j[b0 + c]].x[0];
       for (int k = 0; k < FIELDS; ++k) f[k][c] = rc[k];
       rj[c] = rung[j[b0 + c]];
     }
+#endif
     for (int c0 = 0; c0 < m; c0 += N) {
 #pragma omp simd reduction(+ : count)
       for (int l = 0; l < N; ++l) {
