@@ -375,10 +375,6 @@ struct Solver {
   }
 };
 
-}  // namespace
-
-namespace {
-
 // One thread's buffers for the marking.
 struct MarkScratch {
   CellBatch batch;
@@ -419,8 +415,9 @@ void mark_from_active_cell(Particles& p, const CellList& cells, int64_t c, doubl
 }
 
 // Each inactive particle i of cell c is marked if an active j has r < max(H_i, H_j)
-// (and r < max(H_i, reach), select()'s test when the active side searches): the
-// answer found by the cheapest search that can give it, all searches exact.
+// and r < max(H_i, reach) (the radius a selection around i would use; reach bounds
+// every H_j around c, so this changes nothing). Each flag comes from the cheapest
+// exact search that can decide it.
 void mark_inactive_cell(Particles& p, const CellList& cells, int64_t c, double Hmax,
                         const std::vector<uint8_t>& active_near, MarkScratch& s) {
   if (!active_near[c]) return;  // (the flags are already 0)
