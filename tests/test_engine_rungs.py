@@ -1,7 +1,8 @@
 """The rungs a base step starts on: the time-step criteria, then the neighbour limiter
 (no particle more than 2 rungs below one within its support), against a numpy
-evaluation of the same rules from the engine's own criteria and supports; and a 3D
-run continued from its checkpointed arrays, which must not drift from the whole run."""
+evaluation of the same rules from the engine's own criteria and supports; a 3D run
+continued from its checkpointed arrays, which must not drift from the whole run; and the
+particles a substep re-solves the density of, against a k-d tree."""
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
