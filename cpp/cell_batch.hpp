@@ -299,21 +299,16 @@ struct CellBatch {
   // at the first: a yes-or-no search that ends early where a hit is likely.
   template <typename Hit>
   bool any_within(const double* xi, double R, int dim, Hit hit) const {
-    const double R2 = R * R, reach = R + skin;
-    const double x0 = xi[0], y0 = xi[1], z0 = xi[2];
-    for (const int32_t sk : in_reach) {
-      const Segment& s = segments[sk];
-      if (box_gap2(xi, xi, s.lo, s.hi, dim) >= reach * reach) continue;
-      int64_t begin, end;
-      s.slab_range(xi[0], xi[0], reach, begin, end);
+    const double R2 = R * R, x0 = xi[0], y0 = xi[1], z0 = xi[2];
+    return scan_reach(xi, R, dim, [&](const Segment& s, int64_t begin, int64_t end) {
       const double sx = s.shift[0], sy = s.shift[1], sz = s.shift[2];
       for (int64_t k = begin; k < end; ++k) {
         const double dx = (x0 - x[k]) - sx, dy = (y0 - y[k]) - sy, dz = (z0 - z[k]) - sz;
         const double r2 = dx * dx + dy * dy + dz * dz;  // = norm2(d), as select() has it
         if (r2 < R2 && hit(k, r2)) return true;
       }
-    }
-    return false;
+      return false;
+    });
   }
 
   // The batch entries k closer than R to point xi (R <= radius), in batch order,
@@ -322,17 +317,31 @@ struct CellBatch {
   // simd = false takes the scalar loop where the vector one exists (tests compare them).
   int64_t select(const double* xi, double R, int dim, uint32_t* out_k, double* out_dx, double* out_dy,
                  double* out_dz, double* out_r2, bool simd = true) const {
-    const double R2 = R * R, reach = R + skin;  // a segment's particles are within skin of its cell
+    const double R2 = R * R;
     int64_t n = 0;
+    scan_reach(xi, R, dim, [&](const Segment& s, int64_t begin, int64_t end) __attribute__((always_inline)) {
+      n = select_shifted(xi, R2, s, begin, end, n, out_k, out_dx, out_dy, out_dz, out_r2, simd);
+      return false;
+    });
+    return n;
+  }
+
+  // fn(segment, begin, end) for the entries of the focused segments that can lie
+  // within R of point xi: the segments within reach, and in each only the x slabs
+  // within reach (a segment's particles are within skin of its cell). Stops, and
+  // returns true, when fn does. Forced inline: through the lambda GCC otherwise
+  // compiled select() into 2.4 % more instructions in the tube's density pass.
+  template <typename Fn>
+  __attribute__((always_inline)) bool scan_reach(const double* xi, double R, int dim, Fn fn) const {
+    const double reach = R + skin;
     for (const int32_t sk : in_reach) {
       const Segment& s = segments[sk];
       if (box_gap2(xi, xi, s.lo, s.hi, dim) >= reach * reach) continue;
-      int64_t begin, end;  // only the x slabs within reach
+      int64_t begin, end;
       s.slab_range(xi[0], xi[0], reach, begin, end);
-      if (begin == end) continue;
-      n = select_shifted(xi, R2, s, begin, end, n, out_k, out_dx, out_dy, out_dz, out_r2, simd);
+      if (begin != end && fn(s, begin, end)) return true;
     }
-    return n;
+    return false;
   }
 
  private:
