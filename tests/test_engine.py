@@ -9,6 +9,8 @@ from sphtest import _engine
 from sphtest.engine import Engine, EngineConfig
 from sphtest.errors import EngineFault, UserError
 
+from random_gas import uniform_positions
+
 SURFACE = {1: 2.0, 2: 2.0 * math.pi, 3: 4.0 * math.pi}
 
 
@@ -75,9 +77,7 @@ def test_density_equals_brute_force_sum(seed, dim, thin, kernel, on_boundary):
     box = (1.0, thin, thin)[:3]
     n = {1: 60, 2: 300, 3: 900}[dim]
     n_smooth = {1: 6.0, 2: 20.0, 3: 40.0}[dim]
-    pos = np.zeros((n, 3))
-    for k in range(dim):
-        pos[:, k] = (rng.random(n) - 0.5) * box[k]
+    pos = uniform_positions(rng, dim, n, box)
     if on_boundary:  # exactly on the lower faces, where cells wrap (1D: one particle only)
         pos[: (n // 10 if dim > 1 else 1), 0] = -0.5 * box[0]
         if dim > 1:
@@ -108,9 +108,7 @@ def test_vector_neighbour_selection_is_the_scalar_one_bit_for_bit(dim, thin):
     rng = np.random.default_rng(7)
     box = (1.0, thin, thin)
     n = {1: 400, 2: 1500, 3: 4000}[dim]
-    pos = np.zeros((n, 3))
-    for k in range(dim):
-        pos[:, k] = (rng.random(n) - 0.5) * box[k]
+    pos = uniform_positions(rng, dim, n, box)
     pos[: (n // 20 if dim > 1 else 1), 0] = -0.5 * box[0]  # on the wrapping face (1D: coincident beyond one)
     vel = rng.normal(0, 1, (n, 3))
     mass = rng.uniform(0.5, 1.5, n) / n

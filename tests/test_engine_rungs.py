@@ -9,6 +9,8 @@ from scipy.spatial import cKDTree
 
 from sphtest.engine import Engine, EngineConfig
 
+from random_gas import uniform_positions
+
 TICK_BITS = 40
 
 
@@ -135,9 +137,7 @@ def test_substep_solves_the_density_of_every_particle_an_active_one_reads(dim, t
     rng = np.random.default_rng(11)
     box = (1.0, thin, thin)
     n = {1: 500, 2: 2000, 3: 5000}[dim]
-    pos = np.zeros((n, 3))
-    for k in range(dim):
-        pos[:, k] = (rng.random(n) - 0.5) * box[k]
+    pos = uniform_positions(rng, dim, n, box)
     mass = rng.uniform(0.5, 1.5, n) / n
     cfg = EngineConfig(dim=dim, box=box, n_smooth={1: 6.0, 2: 20.0, 3: 40.0}[dim])
     eng = Engine(pos, None, mass, 1.0, cfg)
