@@ -122,18 +122,23 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
 void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, ForceScratch& scratch) {
   const int64_t nlist = (int64_t)p.density_list.size(), nactive = (int64_t)p.active_list.size();
   auto& found = scratch.found;
-  for (int64_t k = 0; k < nactive; ++k) nb.scatter_slot[p.active_list[k]] = k;
-  // Each thread scans a fixed, increasing range of j, so the pairs joined in
-  // thread order are sorted by j; a stable counting sort by i then gives lists
-  // sorted by (i, j) whatever the number of threads.
+  auto& offset = scratch.offset;
+  nb.scatter_start.resize(nactive + 1);
+  // Each thread scans a fixed, increasing range of j, so its pairs are sorted by j.
+  // The lists take them slot by slot and, within a slot, thread by thread: sorted
+  // by (i, j) whatever the number of threads, as a stable counting sort by i of
+  // the pairs joined in thread order would give. Every stage runs in parallel.
 #pragma omp parallel if (nlist > PARALLEL_MIN)
   {
     const int nt = thread_count(), t = thread_index();
 #pragma omp single
     {
       found.resize(std::max<size_t>(found.size(), nt));
-      for (auto& f : found) f.clear();
+      offset.resize(std::max<size_t>(offset.size(), nt));
+      scratch.part.assign(nt + 1, 0);
     }
+#pragma omp for schedule(static)
+    for (int64_t k = 0; k < nactive; ++k) nb.scatter_slot[p.active_list[k]] = k;
     std::vector<std::pair<uint32_t, uint32_t>>& mine = found[t];
     const int64_t lo = nlist * t / nt, hi = nlist * (t + 1) / nt;
     const double* fball = p.fball.data();
@@ -158,20 +163,37 @@ void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, Fo
       }
     }
     mine.resize(m);
+    // This thread's pairs by the slot of i, and their number per slot.
+    std::vector<int64_t>& count = offset[t];
+    count.assign(nactive, 0);
+    for (auto& e : mine) {
+      e.first = (uint32_t)nb.scatter_slot[e.first];
+      ++count[e.first];
+    }
+#pragma omp barrier
+    // Where each (slot, thread) run starts: a prefix sum, each thread over a range of slots.
+    const int64_t k0 = nactive * t / nt, k1 = nactive * (t + 1) / nt;
+    int64_t sum = 0;
+    for (int64_t k = k0; k < k1; ++k)
+      for (int u = 0; u < nt; ++u) sum += offset[u][k];
+    scratch.part[t + 1] = sum;
+#pragma omp barrier
+    int64_t at = 0;
+    for (int u = 0; u <= t; ++u) at += scratch.part[u];
+    for (int64_t k = k0; k < k1; ++k) {
+      nb.scatter_start[k] = at;
+      for (int u = 0; u < nt; ++u) {
+        const int64_t c = offset[u][k];
+        offset[u][k] = at;
+        at += c;
+      }
+    }
+    if (t == nt - 1) nb.scatter_start[nactive] = at;
+#pragma omp barrier
+#pragma omp single
+    nb.scatter.resize(nb.scatter_start[nactive]);
+    for (const auto& e : mine) nb.scatter[count[e.first]++] = e.second;
   }
-  // CSR over the active particles' slots.
-  nb.scatter_start.assign(nactive + 1, 0);
-  int64_t total = 0;
-  for (const auto& f : found) {
-    total += (int64_t)f.size();
-    for (const auto& e : f) nb.scatter_start[nb.scatter_slot[e.first] + 1]++;
-  }
-  for (int64_t k = 0; k < nactive; ++k) nb.scatter_start[k + 1] += nb.scatter_start[k];
-  nb.scatter.resize(total);
-  std::vector<int64_t>& fill = scratch.fill;
-  fill.assign(nb.scatter_start.begin(), nb.scatter_start.end() - 1);
-  for (const auto& f : found)
-    for (const auto& e : f) nb.scatter[fill[nb.scatter_slot[e.first]]++] = e.second;
 }
 
 ForceResult compute_forces(Particles& p, NeighbourLists& nb, const Kernel& K, const Config& cfg,
