@@ -71,9 +71,11 @@ def alternated_plan(quick: bool, threads) -> list:
     the cases whose ratio is a goal, measured in turn in one process."""
     out = []
     if 1 in threads and 2 in threads:
-        out.append(([("sod3d", 64, 48.0, 1), ("sod3d", 64, 48.0, 2)], 2 if quick else 4, 3 if quick else 7))
+        # 15 rounds: the host's speed changes within seconds, and rounds of the tube
+        # are cheap (about 0.7 s); their ratios spread by 0.5.
+        out.append(([("sod3d", 64, 48.0, 1), ("sod3d", 64, 48.0, 2)], 2 if quick else 4, 3 if quick else 15))
     sides = (16, 32) if quick else (16, 32, 64)
-    out.append(([("lattice", side, 32.0, 1) for side in sides], 1 if quick else 2, 3 if quick else 5))
+    out.append(([("lattice", side, 32.0, 1) for side in sides], 1 if quick else 2, 3 if quick else 9))
     return out
 
 
