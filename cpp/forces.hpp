@@ -24,7 +24,7 @@ struct ForceResult {
 struct ForceScratch {
   std::vector<ForceRecord> records;
   std::vector<int> max_nb_rung;
-  std::vector<std::vector<std::pair<uint32_t, uint32_t>>> found;  // per-thread scatter pairs (i, j)
+  std::vector<std::vector<std::pair<uint32_t, uint32_t>>> found;  // per thread: scatter pairs (i, j), then (slot of i, j)
   std::vector<std::vector<int64_t>> offset;  // per thread: its pairs per slot, then where they go
   std::vector<int64_t> part;                 // pairs per thread's range of slots
 };

@@ -226,20 +226,23 @@ def test_damping_is_exactly_exp_minus_damper_per_base_step():
         assert np.allclose(eng.get("vel"), vel * math.exp(-0.3 * step), rtol=1e-10, atol=1e-15)
 
 
-def test_same_result_on_one_and_two_threads():
-    # 14^3 = 2744 particles: above the engine's parallel threshold (2048), so two threads run.
+def test_same_result_on_one_two_and_three_threads():
+    # 14^3 = 2744 particles: above the engine's parallel threshold (2048), so the threads
+    # run; three split every range unevenly (the scatter lists' slots among them).
     pos, vel, mass, u = shear_and_pressure_flow(n=14)
     results, records = [], []
-    for threads in (1, 2):
+    for threads in (1, 2, 3):
         eng = Engine(pos, vel, mass, u, EngineConfig(n_smooth=32, threads=threads))
         records.append([eng.step(0.01) for _ in range(4)])
         results.append(eng.state())
-    for name in ("pos", "vel", "rho", "u", "fball"):
-        assert np.array_equal(results[0][name], results[1][name]), name
-    # Totals are summed in fixed chunks: the same bits on either thread count.
-    for a, b in zip(*records):
-        assert (a.kinetic, a.thermal, a.momentum) == (b.kinetic, b.thermal, b.momentum)
-        assert a.rung_histogram == b.rung_histogram and a.particle_updates == b.particle_updates
+    for other in results[1:]:
+        for name in ("pos", "vel", "rho", "u", "fball"):
+            assert np.array_equal(results[0][name], other[name]), name
+    # Totals are summed in fixed chunks: the same bits on any thread count.
+    for other in records[1:]:
+        for a, b in zip(records[0], other):
+            assert (a.kinetic, a.thermal, a.momentum) == (b.kinetic, b.thermal, b.momentum)
+            assert a.rung_histogram == b.rung_histogram and a.particle_updates == b.particle_updates
 
 
 def test_step_record_totals_and_phase_seconds():
