@@ -1,5 +1,6 @@
 #include "cells.hpp"
 
+#include "bin_offsets.hpp"
 #include "config.hpp"
 
 #include <algorithm>
@@ -79,9 +80,8 @@ void CellList::build(const Vec3Array& pos, int dim_, const double* box_, double 
   const int64_t nsub = nc * XBINS;
   sub_start.resize(nsub + 1);
   index.resize(n);
-  // In parallel: each thread counts its range of particles per (cell, slab), the
-  // runs are laid out slab by slab and, within one, thread by thread, and each
-  // thread fills its own: every group in particle order, whatever the threads.
+  // In parallel: each thread counts its range of particles per (cell, slab) and
+  // fills its runs: every group in particle order, whatever the threads.
   std::vector<std::vector<int64_t>> at_of;  // per thread: its count per slab, then where its next goes
   std::vector<int64_t> part;                // particles per thread's range of slabs
 #pragma omp parallel if (n > PARALLEL_MIN)
@@ -96,25 +96,7 @@ void CellList::build(const Vec3Array& pos, int dim_, const double* box_, double 
     mine.assign(nsub, 0);
     const int64_t lo = n * t / nt, hi = n * (t + 1) / nt;
     for (int64_t i = lo; i < hi; ++i) ++mine[cell_of[i] * XBINS + slab[i]];
-#pragma omp barrier
-    const int64_t b0 = nsub * t / nt, b1 = nsub * (t + 1) / nt;
-    int64_t sum = 0;
-    for (int64_t b = b0; b < b1; ++b)
-      for (int u = 0; u < nt; ++u) sum += at_of[u][b];
-    part[t + 1] = sum;
-#pragma omp barrier
-    int64_t at = 0;
-    for (int u = 0; u <= t; ++u) at += part[u];
-    for (int64_t b = b0; b < b1; ++b) {
-      sub_start[b] = at;
-      for (int u = 0; u < nt; ++u) {
-        const int64_t c = at_of[u][b];
-        at_of[u][b] = at;
-        at += c;
-      }
-    }
-    if (t == nt - 1) sub_start[nsub] = at;
-#pragma omp barrier
+    bin_offsets(at_of, part, nsub, sub_start.data());
     for (int64_t i = lo; i < hi; ++i) index[mine[cell_of[i] * XBINS + slab[i]]++] = i;
   }
   start.resize(nc + 1);

@@ -5,6 +5,7 @@
 #include <limits>
 #include <vector>
 
+#include "bin_offsets.hpp"
 #include "neighbours.hpp"
 #include "pairs_avx512.hpp"
 #include "pairs_lanes.hpp"
@@ -124,10 +125,9 @@ void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, Fo
   auto& found = scratch.found;
   auto& offset = scratch.offset;
   nb.scatter_start.resize(nactive + 1);
-  // Each thread scans a fixed, increasing range of j, so its pairs are sorted by j.
-  // The lists take them slot by slot and, within a slot, thread by thread: sorted
-  // by (i, j) whatever the number of threads, as a stable counting sort by i of
-  // the pairs joined in thread order would give. Every stage runs in parallel.
+  // Each thread scans a fixed, increasing range of j, so its pairs are sorted by j;
+  // a stable counting sort by the slot of i (bin_offsets) then gives lists sorted
+  // by (i, j) whatever the number of threads. Every stage runs in parallel.
 #pragma omp parallel if (nlist > PARALLEL_MIN)
   {
     const int nt = thread_count(), t = thread_index();
@@ -170,26 +170,7 @@ void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, Fo
       e.first = (uint32_t)nb.scatter_slot[e.first];
       ++count[e.first];
     }
-#pragma omp barrier
-    // Where each (slot, thread) run starts: a prefix sum, each thread over a range of slots.
-    const int64_t k0 = nactive * t / nt, k1 = nactive * (t + 1) / nt;
-    int64_t sum = 0;
-    for (int64_t k = k0; k < k1; ++k)
-      for (int u = 0; u < nt; ++u) sum += offset[u][k];
-    scratch.part[t + 1] = sum;
-#pragma omp barrier
-    int64_t at = 0;
-    for (int u = 0; u <= t; ++u) at += scratch.part[u];
-    for (int64_t k = k0; k < k1; ++k) {
-      nb.scatter_start[k] = at;
-      for (int u = 0; u < nt; ++u) {
-        const int64_t c = offset[u][k];
-        offset[u][k] = at;
-        at += c;
-      }
-    }
-    if (t == nt - 1) nb.scatter_start[nactive] = at;
-#pragma omp barrier
+    bin_offsets(offset, scratch.part, nactive, nb.scatter_start.data());
 #pragma omp single
     nb.scatter.resize(nb.scatter_start[nactive]);
     for (const auto& e : mine) nb.scatter[count[e.first]++] = e.second;
