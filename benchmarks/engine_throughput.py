@@ -138,6 +138,7 @@ def window_metrics(records, cpu_seconds=None) -> dict:
             "wall_seconds": wall, "particle_updates": updates, "interactions": inter,
             "density_interactions": sum(r.density_interactions for r in records),
             "force_interactions": sum(r.force_interactions for r in records),
+            "phase_seconds": {k: sum(r.phase_seconds[k] for r in records) for k in records[0].phase_seconds},
             "cpu_us_per_update": None if cpu_seconds is None else 1e6 * cpu_seconds / updates,
             "cpu_per_wall": None if cpu_seconds is None else cpu_seconds / wall}
 
@@ -198,6 +199,12 @@ def measure(scene: scenes.Scene, threads: int, *, steps: int = 2, repeats: int =
     return out
 
 
+def phase_costs(windows) -> dict:
+    """us/update of each engine phase over all ``windows`` (their sum is the mean us/update)."""
+    updates = sum(w["particle_updates"] for w in windows)
+    return {k: 1e6 * sum(w["phase_seconds"][k] for w in windows) / updates for k in windows[0]["phase_seconds"]}
+
+
 def measure_alternated(cases, *, steps: int = 2, rounds: int = 5, warmup: int = 1) -> list:
     """Windows of several (scene, threads) cases taken in turn, round after round, in one process.
 
@@ -228,6 +235,7 @@ def measure_alternated(cases, *, steps: int = 2, rounds: int = 5, warmup: int = 
         row.update({"scene": scene.name, "n": scene.n, "dim": scene.dim, "n_smooth": scene.params["nSmooth"],
                     "threads": threads, "steps_per_repeat": steps, "rounds": rounds, "warmup_steps": warmup,
                     "per_round": [w["us_per_update"] for w in ws], "threads_used": [w["threads_used"] for w in ws],
+                    "phase_us_per_update": phase_costs(ws),
                     "load_before": load_before,
                     "load_after": load_average(), "engine_build": engine_build()})
         rows.append(row)

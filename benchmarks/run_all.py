@@ -225,13 +225,15 @@ def markdown(result: dict) -> str:
         lines += ["", "## Alternated in one process (the ratio goals)", "",
                   "Each round times one window of every case of a group back to back, so the host's drift "
                   "between cases cancels; the goals take their ratios within each round.", "",
-                  "| scene | thr | us/update per round | median | spread |", "|---|---|---|---|---|"]
+                  "| scene | thr | us/update per round | median | spread | phases, us/update over all rounds |",
+                  "|---|---|---|---|---|---|"]
         for r in alt:
             if "error" in r:
-                lines.append(f"| {r['scene']} | {r['threads']} | error: {r['error']} | | |")
+                lines.append(f"| {r['scene']} | {r['threads']} | error: {r['error']} | | | |")
                 continue
+            phases = " ".join(f"{k} {v:.3g}" for k, v in r.get("phase_us_per_update", {}).items())
             lines.append(f"| {r['scene']} | {r['threads']} | {' '.join(f'{x:.3g}' for x in r['per_round'])} "
-                         f"| {r['us_per_update']['median']:.3g} | {r['us_per_update']['spread']:.0%} |")
+                         f"| {r['us_per_update']['median']:.3g} | {r['us_per_update']['spread']:.0%} | {phases} |")
     p = result.get("pipeline")
     if p:
         lines += ["", "## Whole pipeline (`sphtest run`, 3D tube)", ""]

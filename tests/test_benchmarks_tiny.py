@@ -165,6 +165,12 @@ def test_alternated_cases_keep_their_own_thread_counts():
     assert len(one["per_round"]) == len(two["per_round"]) == 2
     assert one["threads_used"] == [1, 1] and two["threads_used"] == [2, 2]
     assert one["interactions_per_update"]["median"] == pytest.approx(two["interactions_per_update"]["median"])
+    # The phases split the engine's own step time, a little under the wall time around
+    # the binding's call: over all rounds they sum to just under the rounds' mean cost.
+    for row in (one, two):
+        phases = row["phase_us_per_update"]
+        assert set(phases) == {"cells", "marking", "density", "forces", "integrate"}
+        assert 0.9 * min(row["per_round"]) <= sum(phases.values()) <= max(row["per_round"])
 
 
 def test_markdown_has_a_row_per_case(measured):
