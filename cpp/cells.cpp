@@ -174,13 +174,13 @@ void CellList::spread_reach(int64_t c) {
     hi[k] = cc[k] + r;
   }
   const double h = hmax[c];
-  auto wrap = [](int v, int n) { return ((v % n) + n) % n; };
+  int wraps;
   for (int z = lo[2]; z <= hi[2]; ++z) {
-    const int wz = wrap(z, ncell[2]);
+    const int wz = wrap_axis(z, ncell[2], wraps);
     for (int y = lo[1]; y <= hi[1]; ++y) {
-      const int64_t row = cell_index(0, wrap(y, ncell[1]), wz);
+      const int64_t row = cell_index(0, wrap_axis(y, ncell[1], wraps), wz);
       for (int x = lo[0]; x <= hi[0]; ++x) {
-        double& r = reach[row + wrap(x, ncell[0])];
+        double& r = reach[row + wrap_axis(x, ncell[0], wraps)];
         r = std::max(r, h);
       }
     }
@@ -207,10 +207,9 @@ void CellList::cells_near(const int* c_lo, const int* c_hi, double radius, std::
     const int reach = k < dim ? (int)std::ceil(radius / width[k]) : 0;
     axes[k].clear();
     for (int v = c_lo[k] - reach; v <= c_hi[k] + reach; ++v) {
-      int idx = v, wraps = 0;
-      while (idx < 0) { idx += n; --wraps; }
-      while (idx >= n) { idx -= n; ++wraps; }
-      // v = idx + wraps * n: the particles of cell idx seen from the block sit wraps boxes away.
+      int wraps;
+      const int idx = wrap_axis(v, n, wraps);
+      // The particles of cell idx seen from the block sit wraps boxes away.
       const double shift = wraps * box[k];
       axes[k].push_back({idx, shift, -0.5 * box[k] + idx * width[k] + shift});
     }

@@ -74,6 +74,14 @@ struct CellList {
     cc[1] = (int)((c / ncell[0]) % ncell[1]);
     cc[2] = (int)(c / ((int64_t)ncell[0] * ncell[1]));
   }
+  // Grid coordinate v along an axis of n cells, wrapped into [0, n); wraps is how
+  // many boxes away v lay (v = index + wraps * n).
+  static int wrap_axis(int v, int n, int& wraps) {
+    wraps = 0;
+    while (v < 0) { v += n; --wraps; }
+    while (v >= n) { v -= n; ++wraps; }
+    return v;
+  }
   // The cell coordinates of point x, and (if slab is given) its x slab within that cell.
   void coords_of(const double* x, int* c, int* slab = nullptr) const;
   // A cell to search and the periodic shift (a multiple of the box length per
@@ -90,7 +98,6 @@ struct CellList {
   void cells_near(const int* lo, const int* hi, double radius, std::vector<Near>& out) const;
   // Raise reach to hmax[c] in every cell within hmax[c] + 2 skin_max of cell c.
   void spread_reach(int64_t c);
-  // The ordering of particles by cell (for memory locality).
 };
 
 template <typename T>
