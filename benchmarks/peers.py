@@ -205,7 +205,7 @@ def markdown(peers: dict) -> str:
         return f"PySPH skipped: {status['reason']}"
     lines = [f"PySPH {status['version']} (GasDScheme mpm, CubicSpline, PEC, global adaptive dt), one thread each.", "",
              "| scene | N | t_end | code | steps | us/particle-step | solve s | L1 rho | L1 P | L1 v "
-             "| shock pos err (h_L) | verdict | load |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| shock pos err (h_L) | checks failed (preset) | load |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in peers["scenes"]:
         for code in ("sphtest", "pysph"):
             r = row.get(code, {})
@@ -219,12 +219,24 @@ def markdown(peers: dict) -> str:
             secs = r["step_seconds"] if code == "sphtest" else r["solve_seconds"]
             lines.append(f"| {row['scene']} | {row['n']} | {row['t_end']:g} | {code} | {steps} | {us:.3g} | {secs:.3g} "
                          f"| {_g(m.get('L1_rho'))} | {_g(m.get('L1_P'))} | {_g(m.get('L1_v'))} "
-                         f"| {_g(m.get('shock_pos_err'))} | {r.get('verdict', r.get('score_error', '—'))} "
+                         f"| {_g(m.get('shock_pos_err'))} | {checks_failed(r)} "
                          f"| {r['load_before'][0]:.1f} |")
         if "ratio" in row:
             lines.append(f"| {row['scene']} | | | **PySPH / sphtest** | | **{row['ratio']:.3g}x** per update "
                          f"| {row['wall_ratio']:.3g}x wall | | | | | | |")
+    lines += ["", "The checks are the presets' bounds (`sphtest/score.py`), fitted on sphtest's own ladders "
+              "at their end times; the 3D rows stop at t = 0.05, as PySPH's cost allows. Read the metrics "
+              "across the two rows of a scene; the checks say where each run sits against sphtest's bounds."]
     return "\n".join(lines)
+
+
+def checks_failed(r: dict, shown: int = 3) -> str:
+    """The preset checks a scored run failed, the first few by name: 'none (sod-1d)', 'L1_rho, L1_P +2 (sod-3d)'."""
+    if "verdict" not in r:
+        return r.get("score_error", "—")
+    failed = r.get("failed", [])
+    names = ", ".join(failed[:shown]) + (f" +{len(failed) - shown}" if len(failed) > shown else "")
+    return f"{names or 'none'} ({r.get('preset', '?')})"
 
 
 def main(argv=None):

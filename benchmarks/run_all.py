@@ -76,6 +76,11 @@ def alternated_plan(quick: bool, threads) -> list:
         out.append(([("sod3d", 64, 48.0, 1), ("sod3d", 64, 48.0, 2)], 2 if quick else 4, 3 if quick else 15))
     sides = (16, 32) if quick else (16, 32, 64)
     out.append(([("lattice", side, 32.0, 1) for side in sides], 1 if quick else 2, 3 if quick else 9))
+    if 1 in threads:
+        # The 1D tube's window is 0.1 s: three of them are a sample of the host's
+        # speed, not of the engine's (0.91 us against 0.64 for the same work in the
+        # next row of one run). Fifteen cost 2 s.
+        out.append(([("sod1d", 800, None, 1)], 5 if quick else 10, 3 if quick else 15))
     return out
 
 
@@ -153,10 +158,16 @@ def evaluate_goals(rows, peers=None, alternated=()) -> list:
                 "target": f">= {GOALS['sod3d_vs_pysph']}", "measured": ratio,
                 "met": None if ratio is None else ratio >= GOALS["sod3d_vs_pysph"],
                 "reference": f"PySPH 1.0b2 published {REFERENCE['PySPH 1.0b2']['sod3d_us_per_particle_step']} us"})
-    d1 = _median(find(rows, "sod1d-", 1), "us_per_update")
+    d1_separate = _median(find(rows, "sod1d-", 1), "us_per_update")
+    d1_windows = find(alternated, "sod1d-", 1)
+    d1_windows = d1_windows["per_round"] if d1_windows else []
+    d1 = statistics.median(d1_windows) if d1_windows else d1_separate
+    how = (f"median of {len(d1_windows)} windows in one process ({min(d1_windows):.3g}-{max(d1_windows):.3g}); "
+           f"median of the separate process's windows {_g(d1_separate)}; " if d1_windows else "")
     out.append({"goal": "1D Sod (800 + 100), us/update, 1 thread", "target": f"<= {GOALS['sod1d_us']}",
                 "measured": d1, "met": None if d1 is None else d1 <= GOALS["sod1d_us"],
-                "reference": f"SWIFT {REFERENCE['SWIFT']['sod1d_us']}; PySPH {REFERENCE['PySPH 1.0b2']['sod1d_us_per_particle_step']} (720)"})
+                "reference": f"{how}SWIFT {REFERENCE['SWIFT']['sod1d_us']}; "
+                             f"PySPH {REFERENCE['PySPH 1.0b2']['sod1d_us_per_particle_step']} (720)"})
     costs = {}
     for side in (16, 32, 64):
         r = find(rows, f"lattice-{side}^3-ns32", 1)

@@ -144,14 +144,19 @@ def _alt(scene, threads, n, per_round):
 def test_goals_take_ratios_within_alternated_rounds():
     # The host slows down between rounds: the separate medians give 1.6x and 40 %,
     # the ratios within each round 2.0x and 10 %.
-    rows = [_row("sod3d-18432", 1, 4.0), _row("sod3d-18432", 2, 2.5),
+    # The 1D tube's goal is the median of its many windows, not of the separate three.
+    rows = [_row("sod3d-18432", 1, 4.0), _row("sod3d-18432", 2, 2.5), _row("sod1d-900", 1, 1.0),
             _row("lattice-16^3-ns32", 1, 5.0), _row("lattice-64^3-ns32", 1, 7.0)]
     alternated = [_alt("sod3d-18432", 1, 18432, [4.0, 6.0, 8.0]), _alt("sod3d-18432", 2, 18432, [2.0, 3.0, 4.0]),
                   _alt("lattice-16^3-ns32", 1, 4096, [5.0, 7.0, 9.0]),
-                  _alt("lattice-64^3-ns32", 1, 262144, [5.5, 7.7, 9.0])]
-    _, speedup, _, _, flat = run_all.evaluate_goals(rows, None, alternated)
+                  _alt("lattice-64^3-ns32", 1, 262144, [5.5, 7.7, 9.0]),
+                  _alt("sod1d-900", 1, 900, [0.7, 1.3, 0.6, 0.95, 0.8])]
+    _, speedup, _, one_d, flat = run_all.evaluate_goals(rows, None, alternated)
     assert speedup["measured"] == pytest.approx(2.0) and speedup["met"] is True
     assert "separate processes 1.6" in speedup["reference"]
+    assert one_d["measured"] == pytest.approx(0.8) and one_d["met"] is True
+    assert "median of 5 windows in one process (0.6-1.3)" in one_d["reference"]
+    assert "separate process's windows 1" in one_d["reference"]
     assert flat["measured"] == pytest.approx(0.1) and flat["met"] is True  # rounds 10 %, 10 %, 0 %
     assert "16^3 to 64^3" in flat["goal"]
 
@@ -185,6 +190,13 @@ def test_markdown_has_a_row_per_case(measured):
 def test_peers_skip_names_the_reason_when_pysph_is_missing(tmp_path):
     status = peers.pysph_status(python=str(tmp_path / "no-venv" / "bin" / "python"))
     assert status["available"] is False and "no-venv" in status["reason"]
+
+
+def test_peer_rows_name_the_failed_checks_and_their_preset():
+    assert peers.checks_failed({"verdict": "pass", "failed": [], "preset": "sod-1d"}) == "none (sod-1d)"
+    five = {"verdict": "fail", "failed": ["L1_rho", "L1_P", "L1_v", "L1_u", "v_noise"], "preset": "sod-3d"}
+    assert peers.checks_failed(five) == "L1_rho, L1_P, L1_v +2 (sod-3d)"
+    assert peers.checks_failed({"score_error": "no such time"}) == "no such time"
 
 
 def test_sedov_thesis_benchmark_reports_time_memory_and_energy():
