@@ -262,6 +262,9 @@ struct CellBatch {
     const double R2 = R * R;
     const double x0 = xi[0], y0 = xi[1], z0 = xi[2];
     const int64_t m = G.n;
+    const uint32_t* gj = G.j.data();  // (raw pointers: see fill_group)
+    const double *gx = G.x.data(), *gy = G.y.data(), *gz = G.z.data();
+    const double *gsx = G.sx.data(), *gsy = G.sy.data(), *gsz = G.sz.data();
     int64_t n = 0;
 #ifdef __AVX2__  // (AVX-512 machines too: no wider version is written)
     // Four at a time, the hits moved to the front by a table permutation and
@@ -270,15 +273,15 @@ struct CellBatch {
     const __m256d RR = _mm256_set1_pd(R2);
     const int64_t whole = m & ~int64_t(3);
     for (int64_t e = 0; e < whole; e += 4) {
-      const __m256d dx = _mm256_sub_pd(_mm256_sub_pd(X0, _mm256_loadu_pd(&G.x[e])), _mm256_loadu_pd(&G.sx[e]));
-      const __m256d dy = _mm256_sub_pd(_mm256_sub_pd(Y0, _mm256_loadu_pd(&G.y[e])), _mm256_loadu_pd(&G.sy[e]));
-      const __m256d dz = _mm256_sub_pd(_mm256_sub_pd(Z0, _mm256_loadu_pd(&G.z[e])), _mm256_loadu_pd(&G.sz[e]));
+      const __m256d dx = _mm256_sub_pd(_mm256_sub_pd(X0, _mm256_loadu_pd(gx + e)), _mm256_loadu_pd(gsx + e));
+      const __m256d dy = _mm256_sub_pd(_mm256_sub_pd(Y0, _mm256_loadu_pd(gy + e)), _mm256_loadu_pd(gsy + e));
+      const __m256d dz = _mm256_sub_pd(_mm256_sub_pd(Z0, _mm256_loadu_pd(gz + e)), _mm256_loadu_pd(gsz + e));
       const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
                                        _mm256_mul_pd(dz, dz));
       const int hit = _mm256_movemask_pd(_mm256_cmp_pd(r2, RR, _CMP_LT_OQ));
       const Compress4 hits(hit);
       hits.store(out_dx + n, dx); hits.store(out_dy + n, dy); hits.store(out_dz + n, dz); hits.store(out_r2 + n, r2);
-      hits.store(out_j + n, _mm_loadu_si128((const __m128i*)&G.j[e]));
+      hits.store(out_j + n, _mm_loadu_si128((const __m128i*)(gj + e)));
       n += __builtin_popcount((unsigned)hit);
     }
     const int64_t first = whole;
@@ -286,9 +289,9 @@ struct CellBatch {
     const int64_t first = 0;
 #endif
     for (int64_t e = first; e < m; ++e) {
-      const double dx = (x0 - G.x[e]) - G.sx[e], dy = (y0 - G.y[e]) - G.sy[e], dz = (z0 - G.z[e]) - G.sz[e];
+      const double dx = (x0 - gx[e]) - gsx[e], dy = (y0 - gy[e]) - gsy[e], dz = (z0 - gz[e]) - gsz[e];
       const double r2 = dx * dx + dy * dy + dz * dz;  // = norm2(d)
-      out_j[n] = G.j[e]; out_dx[n] = dx; out_dy[n] = dy; out_dz[n] = dz; out_r2[n] = r2;
+      out_j[n] = gj[e]; out_dx[n] = dx; out_dy[n] = dy; out_dz[n] = dz; out_r2[n] = r2;
       n += r2 < R2;
     }
     return n;
@@ -361,6 +364,13 @@ struct CellBatch {
       G.j.resize(need);
       for (auto* a : {&G.x, &G.y, &G.z, &G.sx, &G.sy, &G.sz}) a->resize(need);
     }
+    // Raw pointers: the vector stores may alias anything, and through G's
+    // vectors each store would reload their data pointers.
+    uint32_t* out_j = G.j.data();
+    double *out_x = G.x.data(), *out_y = G.y.data(), *out_z = G.z.data();
+    double *out_sx = G.sx.data(), *out_sy = G.sy.data(), *out_sz = G.sz.data();
+    const uint32_t* bj = j.data();
+    const double *bx = x.data(), *by = y.data(), *bz = z.data();
     int64_t n = 0;
     for (const int32_t sk : in_reach) {
       const Segment& s = segments[sk];
@@ -377,7 +387,7 @@ struct CellBatch {
       const __m256d HX = _mm256_set1_pd(G.hi[0]), HY = _mm256_set1_pd(G.hi[1]), HZ = _mm256_set1_pd(G.hi[2]);
       const __m256d K2 = _mm256_set1_pd(keep2), zero = _mm256_setzero_pd();
       for (; e + 4 <= end; e += 4) {
-        const __m256d ex = _mm256_loadu_pd(&x[e]), ey = _mm256_loadu_pd(&y[e]), ez = _mm256_loadu_pd(&z[e]);
+        const __m256d ex = _mm256_loadu_pd(bx + e), ey = _mm256_loadu_pd(by + e), ez = _mm256_loadu_pd(bz + e);
         const __m256d px = _mm256_add_pd(ex, SX), py = _mm256_add_pd(ey, SY), pz = _mm256_add_pd(ez, SZ);
         const __m256d gx = _mm256_max_pd(_mm256_max_pd(_mm256_sub_pd(LX, px), _mm256_sub_pd(px, HX)), zero);
         const __m256d gy = _mm256_max_pd(_mm256_max_pd(_mm256_sub_pd(LY, py), _mm256_sub_pd(py, HY)), zero);
@@ -386,20 +396,20 @@ struct CellBatch {
                                          _mm256_mul_pd(gz, gz));
         const int in = _mm256_movemask_pd(_mm256_cmp_pd(g2, K2, _CMP_LT_OQ));
         const Compress4 kept(in);
-        kept.store(&G.x[n], ex); kept.store(&G.y[n], ey); kept.store(&G.z[n], ez);
-        kept.store(&G.j[n], _mm_loadu_si128((const __m128i*)&j[e]));
-        _mm256_storeu_pd(&G.sx[n], SX); _mm256_storeu_pd(&G.sy[n], SY); _mm256_storeu_pd(&G.sz[n], SZ);
+        kept.store(out_x + n, ex); kept.store(out_y + n, ey); kept.store(out_z + n, ez);
+        kept.store(out_j + n, _mm_loadu_si128((const __m128i*)(bj + e)));
+        _mm256_storeu_pd(out_sx + n, SX); _mm256_storeu_pd(out_sy + n, SY); _mm256_storeu_pd(out_sz + n, SZ);
         n += __builtin_popcount((unsigned)in);
       }
 #endif
       for (; e < end; ++e) {
-        const double px = x[e] + sx, py = y[e] + sy, pz = z[e] + sz;
+        const double px = bx[e] + sx, py = by[e] + sy, pz = bz[e] + sz;
         const double gx = std::max({0.0, G.lo[0] - px, px - G.hi[0]});
         const double gy = std::max({0.0, G.lo[1] - py, py - G.hi[1]});
         const double gz = std::max({0.0, G.lo[2] - pz, pz - G.hi[2]});
-        G.j[n] = j[e];
-        G.x[n] = x[e]; G.y[n] = y[e]; G.z[n] = z[e];
-        G.sx[n] = sx; G.sy[n] = sy; G.sz[n] = sz;
+        out_j[n] = bj[e];
+        out_x[n] = bx[e]; out_y[n] = by[e]; out_z[n] = bz[e];
+        out_sx[n] = sx; out_sy[n] = sy; out_sz[n] = sz;
         n += gx * gx + gy * gy + gz * gz < keep2;
       }
     }
