@@ -107,11 +107,16 @@ struct CellBatch {
     double R = 0;
     double lo[3], hi[3];
     int64_t n = 0;
+    // Whether any entry is a periodic image: most groups are not, and then
+    // carry no shifts (x - 0.0 is x: the same bits without them).
+    bool shifted = false;
     std::vector<uint32_t> j;  // particle index
-    std::vector<double> x, y, z, sx, sy, sz;
+    std::vector<double> x, y, z, sx, sy, sz;  // sx, sy, sz only when shifted
   };
   std::vector<Group> groups;
   std::vector<int8_t> group_of;  // per slot of the focused cell: its group, or -1
+  struct Span { int32_t segment; int64_t begin, end; };
+  std::vector<Span> spans;       // fill_group's scratch: the slabs a group takes from each segment
 
   // Splits the particles of cell c with keep(i) into the 2^dim parts of the cell
   // (by the side of its centre they are on) and gives each part the candidates of
@@ -259,6 +264,13 @@ struct CellBatch {
   // for bit, in the same order; their particle indices (not batch entries) in out_j.
   int64_t select_group(const Group& G, const double* xi, double R, uint32_t* out_j, double* out_dx,
                        double* out_dy, double* out_dz, double* out_r2) const {
+    return G.shifted ? select_group_in<true>(G, xi, R, out_j, out_dx, out_dy, out_dz, out_r2)
+                     : select_group_in<false>(G, xi, R, out_j, out_dx, out_dy, out_dz, out_r2);
+  }
+
+  template <bool SHIFTED>
+  int64_t select_group_in(const Group& G, const double* xi, double R, uint32_t* out_j, double* out_dx,
+                          double* out_dy, double* out_dz, double* out_r2) const {
     const double R2 = R * R;
     const double x0 = xi[0], y0 = xi[1], z0 = xi[2];
     const int64_t m = G.n;
@@ -273,9 +285,14 @@ struct CellBatch {
     const __m256d RR = _mm256_set1_pd(R2);
     const int64_t whole = m & ~int64_t(3);
     for (int64_t e = 0; e < whole; e += 4) {
-      const __m256d dx = _mm256_sub_pd(_mm256_sub_pd(X0, _mm256_loadu_pd(gx + e)), _mm256_loadu_pd(gsx + e));
-      const __m256d dy = _mm256_sub_pd(_mm256_sub_pd(Y0, _mm256_loadu_pd(gy + e)), _mm256_loadu_pd(gsy + e));
-      const __m256d dz = _mm256_sub_pd(_mm256_sub_pd(Z0, _mm256_loadu_pd(gz + e)), _mm256_loadu_pd(gsz + e));
+      __m256d dx = _mm256_sub_pd(X0, _mm256_loadu_pd(gx + e));
+      __m256d dy = _mm256_sub_pd(Y0, _mm256_loadu_pd(gy + e));
+      __m256d dz = _mm256_sub_pd(Z0, _mm256_loadu_pd(gz + e));
+      if (SHIFTED) {
+        dx = _mm256_sub_pd(dx, _mm256_loadu_pd(gsx + e));
+        dy = _mm256_sub_pd(dy, _mm256_loadu_pd(gsy + e));
+        dz = _mm256_sub_pd(dz, _mm256_loadu_pd(gsz + e));
+      }
       const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
                                        _mm256_mul_pd(dz, dz));
       const int hit = _mm256_movemask_pd(_mm256_cmp_pd(r2, RR, _CMP_LT_OQ));
@@ -289,7 +306,8 @@ struct CellBatch {
     const int64_t first = 0;
 #endif
     for (int64_t e = first; e < m; ++e) {
-      const double dx = (x0 - gx[e]) - gsx[e], dy = (y0 - gy[e]) - gsy[e], dz = (z0 - gz[e]) - gsz[e];
+      double dx = x0 - gx[e], dy = y0 - gy[e], dz = z0 - gz[e];
+      if (SHIFTED) { dx -= gsx[e]; dy -= gsy[e]; dz -= gsz[e]; }
       const double r2 = dx * dx + dy * dy + dz * dz;  // = norm2(d)
       out_j[n] = gj[e]; out_dx[n] = dx; out_dy[n] = dy; out_dz[n] = dz; out_r2[n] = r2;
       n += r2 < R2;
@@ -352,18 +370,31 @@ struct CellBatch {
 
   // G's candidates from the focused segments: those of the x slabs and entries
   // within G.R of its box, where a member's select() would look.
-  void fill_group(Group& G, int dim, double L) const {
+  void fill_group(Group& G, int dim, double L) {
     const double reach = G.R + skin;
     // A hair beyond R: the box test adds x_j + shift where the members' tests
     // subtract, and the two round differently.
     const double keep = G.R * (1.0 + 1e-9) + 1e-9 * L, keep2 = keep * keep;
     int64_t room = 0;
-    for (const int32_t sk : in_reach) room += segments[sk].end - segments[sk].begin;
+    G.shifted = false;
+    spans.clear();
+    for (const int32_t sk : in_reach) {
+      const Segment& s = segments[sk];
+      if (box_gap2(G.lo, G.hi, s.lo, s.hi, dim) >= reach * reach) continue;
+      // Every slab select() scans for a member anywhere in the box.
+      Span sp{sk, 0, 0};
+      s.slab_range(G.lo[0], G.hi[0], reach, sp.begin, sp.end);
+      spans.push_back(sp);
+      room += sp.end - sp.begin;
+      for (int k = 0; k < 3; ++k) G.shifted |= s.shift[k] != 0.0 || std::signbit(s.shift[k]);  // (d - -0.0 is not d at d = -0.0)
+    }
     const size_t need = room + 4;  // the vector loop stores 4 past its last entry
     if (G.j.size() < need) {
+      for (auto* a : {&G.x, &G.y, &G.z}) a->resize(need);
       G.j.resize(need);
-      for (auto* a : {&G.x, &G.y, &G.z, &G.sx, &G.sy, &G.sz}) a->resize(need);
     }
+    if (G.shifted && G.sx.size() < need)
+      for (auto* a : {&G.sx, &G.sy, &G.sz}) a->resize(need);
     // Raw pointers: the vector stores may alias anything, and through G's
     // vectors each store would reload their data pointers.
     uint32_t* out_j = G.j.data();
@@ -372,12 +403,10 @@ struct CellBatch {
     const uint32_t* bj = j.data();
     const double *bx = x.data(), *by = y.data(), *bz = z.data();
     int64_t n = 0;
-    for (const int32_t sk : in_reach) {
-      const Segment& s = segments[sk];
-      if (box_gap2(G.lo, G.hi, s.lo, s.hi, dim) >= reach * reach) continue;
-      // Every slab select() scans for a member anywhere in the box.
-      int64_t e, end;
-      s.slab_range(G.lo[0], G.hi[0], reach, e, end);
+    for (const Span& sp : spans) {
+      const Segment& s = segments[sp.segment];
+      int64_t e = sp.begin;
+      const int64_t end = sp.end;
       const double sx = s.shift[0], sy = s.shift[1], sz = s.shift[2];
 #ifdef __AVX2__
       // Four at a time, the kept entries moved to the front by the table
@@ -398,7 +427,7 @@ struct CellBatch {
         const Compress4 kept(in);
         kept.store(out_x + n, ex); kept.store(out_y + n, ey); kept.store(out_z + n, ez);
         kept.store(out_j + n, _mm_loadu_si128((const __m128i*)(bj + e)));
-        _mm256_storeu_pd(out_sx + n, SX); _mm256_storeu_pd(out_sy + n, SY); _mm256_storeu_pd(out_sz + n, SZ);
+        if (G.shifted) { _mm256_storeu_pd(out_sx + n, SX); _mm256_storeu_pd(out_sy + n, SY); _mm256_storeu_pd(out_sz + n, SZ); }
         n += __builtin_popcount((unsigned)in);
       }
 #endif
@@ -409,7 +438,7 @@ struct CellBatch {
         const double gz = std::max({0.0, G.lo[2] - pz, pz - G.hi[2]});
         out_j[n] = bj[e];
         out_x[n] = bx[e]; out_y[n] = by[e]; out_z[n] = bz[e];
-        out_sx[n] = sx; out_sy[n] = sy; out_sz[n] = sz;
+        if (G.shifted) { out_sx[n] = sx; out_sy[n] = sy; out_sz[n] = sz; }
         n += gx * gx + gy * gy + gz * gz < keep2;
       }
     }
