@@ -121,6 +121,7 @@ struct Solver {
   const Config& cfg;
   const IdealGas& eos;
   double H_cap;
+  bool all_listed;  // density_list holds every particle
 
   // Candidates of particle i within R: selected from the cell's batch when it
   // covers R, else found by a walk of the cell list (a support grown past it).
@@ -276,7 +277,8 @@ struct Solver {
       arena.resize(start + m);
       // Only an active particle's list grown past the marked support can hold
       // particles outside density_list (the marking tests r^2 < H^2 as the list does).
-      if (H > H_marked && p.active[i])
+      // (None can when every particle is: a full step.)
+      if (H > H_marked && p.active[i] && !all_listed)
         for (int64_t c = 0; c < m; ++c)
           if (!p.needs_density[out[c]]) nb.unmarked[t].push_back(out[c]);
       nb.list_start[i] = start;
@@ -519,7 +521,7 @@ DensityResult compute_density(Particles& p, NeighbourLists& nb, const CellList& 
                               const IdealGas& eos) {
   // The minimum image is exact only for supports shorter than half the box.
   const double H_cap = std::min(cfg.ball_size_limit, half_min_box(cfg) * (1.0 - 1e-12));
-  const Solver solver{p, nb, cells, K, cfg, eos, H_cap};
+  const Solver solver{p, nb, cells, K, cfg, eos, H_cap, (int64_t)p.density_list.size() == p.size()};
   switch (K.type) {  // the kernel type a constant in each loop
     case CUBIC_SPLINE: return solver.run<CUBIC_SPLINE>();
     case WENDLAND_C2: return solver.run<WENDLAND_C2>();
