@@ -386,7 +386,8 @@ struct CellBatch {
       s.slab_range(G.lo[0], G.hi[0], reach, sp.begin, sp.end);
       spans.push_back(sp);
       room += sp.end - sp.begin;
-      for (int k = 0; k < 3; ++k) G.shifted |= s.shift[k] != 0.0 || std::signbit(s.shift[k]);  // (d - -0.0 is not d at d = -0.0)
+      // Any shift but +0.0 (d - -0.0 is not d at d = -0.0).
+      for (int k = 0; k < 3; ++k) G.shifted |= s.shift[k] != 0.0 || std::signbit(s.shift[k]);
     }
     const size_t need = room + 4;  // the vector loop stores 4 past its last entry
     if (G.j.size() < need) {
@@ -427,7 +428,9 @@ struct CellBatch {
         const Compress4 kept(in);
         kept.store(out_x + n, ex); kept.store(out_y + n, ey); kept.store(out_z + n, ez);
         kept.store(out_j + n, _mm_loadu_si128((const __m128i*)(bj + e)));
-        if (G.shifted) { _mm256_storeu_pd(out_sx + n, SX); _mm256_storeu_pd(out_sy + n, SY); _mm256_storeu_pd(out_sz + n, SZ); }
+        if (G.shifted) {
+          _mm256_storeu_pd(out_sx + n, SX); _mm256_storeu_pd(out_sy + n, SY); _mm256_storeu_pd(out_sz + n, SZ);
+        }
         n += __builtin_popcount((unsigned)in);
       }
 #endif

@@ -99,22 +99,24 @@ def test_density_equals_brute_force_sum(seed, dim, thin, kernel, on_boundary):
     assert np.max(np.abs(counts - n_smooth)) <= 1e-4 * n_smooth * 1.0001
 
 
-@pytest.mark.parametrize("dim,thin", [(1, 1.0), (2, 0.25), (3, 1.0), (3, 0.125)])
-def test_vector_neighbour_selection_is_the_scalar_one_bit_for_bit(dim, thin):
+@pytest.mark.parametrize("dim,thin,n,n_smooth", [(1, 1.0, 400, 6.0), (2, 0.25, 1500, 20.0), (3, 1.0, 4000, 40.0),
+                                                (3, 0.125, 4000, 40.0), (3, 1.0, 20000, 20.0)])
+def test_vector_neighbour_selection_is_the_scalar_one_bit_for_bit(dim, thin, n, n_smooth):
     """The vector selection (AVX-512 or AVX2, whichever the build has, searching the
     candidates each part of a cell shares where the cell has enough particles) finds
     the scalar loop's neighbours in its order with its distances: the density pass then
-    sums the same terms in the same order, so rho, fBall and div v agree bit for bit."""
+    sums the same terms in the same order, so rho, fBall and div v agree bit for bit.
+    At 20000 and nSmooth 20 the grid is 8 cells across, so the parts of the inner cells
+    have no periodic image among their candidates (and carry no shifts)."""
     rng = np.random.default_rng(7)
     box = (1.0, thin, thin)
-    n = {1: 400, 2: 1500, 3: 4000}[dim]
     pos = uniform_positions(rng, dim, n, box)
     pos[: (n // 20 if dim > 1 else 1), 0] = -0.5 * box[0]  # on the wrapping face (1D: coincident beyond one)
     vel = rng.normal(0, 1, (n, 3))
     mass = rng.uniform(0.5, 1.5, n) / n
     got = []
     for simd in (True, False):
-        cfg = EngineConfig(dim=dim, box=box, n_smooth={1: 6.0, 2: 20.0, 3: 40.0}[dim], simd=simd)
+        cfg = EngineConfig(dim=dim, box=box, n_smooth=n_smooth, simd=simd)
         eng = Engine(pos, vel, mass, 1.0, cfg)
         eng.compute_density()
         got.append({k: eng.get(k) for k in ("rho", "fball", "divv", "curlv")})
