@@ -9,7 +9,8 @@ times one base step a window. ``--peers`` adds PySPH on the same 1D and 3D Sod I
 (``benchmarks/peers.py``; needs a PySPH venv, see the README). The goals that are
 ratios (the 2-thread speed-up, O(N) flatness) are measured again with their cases
 alternated in one process, a window of each in turn, and taken within each round:
-on a shared VM the host's speed drifts by tens of percent between separate runs.
+on a shared VM the host's speed drifts by tens of percent between separate runs. The
+1D tube's goal is the median of 15 of its short windows in one process.
 
 Writes benchmarks/results/latest.json and latest.md (commit, CPU, cores, load).
 """
