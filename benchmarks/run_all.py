@@ -10,7 +10,9 @@ times one base step a window. ``--peers`` adds PySPH on the same 1D and 3D Sod I
 ratios (the 2-thread speed-up, O(N) flatness) are measured again with their cases
 alternated in one process, a window of each in turn, and taken within each round:
 on a shared VM the host's speed drifts by tens of percent between separate runs. The
-1D tube's goal is the median of 15 of its short windows in one process.
+1D tube's goal is the median of 15 of its short windows in one process. Beside the
+speed-up goal stand the ratios of 7 pairs of 1- and 2-thread tube processes run back
+to back.
 
 Writes benchmarks/results/latest.json and latest.md (commit, CPU, cores, load).
 """
@@ -85,6 +87,24 @@ def alternated_plan(quick: bool, threads) -> list:
     return out
 
 
+def tube_process_pairs(pairs: int, steps: int, repeats: int) -> list:
+    """The tube on 1 and then 2 threads (the order swapped every other pair), each in a
+    fresh process, back to back: the 2-thread speed-up of a run as a user runs it,
+    within pairs seconds apart. (In one process, a 2-thread engine alternated with a
+    1-thread one ran ~5 % slower than beside another 2-thread engine on this VM.)"""
+    out = []
+    for k in range(pairs):
+        got = {}
+        for t in ((1, 2) if k % 2 == 0 else (2, 1)):
+            row = et.measure_in_subprocess("sod3d", 64, 48.0, t, steps=steps, repeats=repeats)
+            got[t] = None if "error" in row else row["us_per_update"]["median"]
+        pair = {"us_1thread": got[1], "us_2threads": got[2]}
+        if got[1] and got[2]:
+            pair["ratio"] = got[1] / got[2]
+        out.append(pair)
+    return out
+
+
 def pipeline_cost(threads: int = 0, steps: int = 2) -> dict:
     """``sphtest run`` of the 3D tube IC for ``steps`` base steps: whole wall time against the engine's."""
     from sphtest.ics import common
@@ -127,11 +147,12 @@ def round_ratios(alternated, prefix: str, threads_a: int, threads_b: int) -> lis
     return [x / y for x, y in zip(a["per_round"], b["per_round"])] if a and b else []
 
 
-def evaluate_goals(rows, peers=None, alternated=()) -> list:
+def evaluate_goals(rows, peers=None, alternated=(), process_pairs=()) -> list:
     """The issue's goals beside what was measured: {goal, target, measured, met}.
 
     ``alternated``: rows of ``measure_alternated``; where given, the ratio goals
-    (2-thread speed-up, O(N)) are taken within its rounds.
+    (2-thread speed-up, O(N)) are taken within its rounds. ``process_pairs``: rows of
+    ``tube_process_pairs``, whose ratios the speed-up's reference also gives.
     """
     out = []
     s1, s2 = find(rows, "sod3d-", 1), find(rows, "sod3d-", 2)
@@ -147,6 +168,10 @@ def evaluate_goals(rows, peers=None, alternated=()) -> list:
     speed = statistics.median(paired) if paired else separate
     how = (f"median of {len(paired)} alternated rounds {', '.join(f'{x:.2f}' for x in paired)}; separate processes "
            f"{_g(separate)}" if paired else "separate processes")
+    pair_ratios = [p["ratio"] for p in process_pairs if "ratio" in p]
+    if pair_ratios:
+        how += (f"; {len(pair_ratios)} pairs of processes back to back: median {statistics.median(pair_ratios):.2f} "
+                f"({', '.join(f'{x:.2f}' for x in pair_ratios)})")
     out.append({"goal": "3D Sod tube, 2-thread speed-up", "target": f">= {GOALS['sod3d_speedup_2threads']}",
                 "measured": speed, "met": None if speed is None else speed >= GOALS["sod3d_speedup_2threads"],
                 "reference": f"{how}; SWIFT {REFERENCE['SWIFT']['sod3d_us_1thread'] / REFERENCE['SWIFT']['sod3d_us_2threads']:.2f}"
@@ -292,8 +317,15 @@ def main(argv=None):
             f"{r['scene']} {r['threads']}t " + ("error " + r["error"] if "error" in r else
                                                " ".join(f"{x:.2f}" for x in r["per_round"])) for r in got),
               file=sys.stderr, flush=True)
+    process_pairs = []
+    if 1 in args.threads and 2 in args.threads:
+        process_pairs = tube_process_pairs(3 if args.quick else 7, steps=2 if args.quick else 4,
+                                           repeats=1 if args.quick else 3)
+        print("process pairs: " + "; ".join(f"{p['us_1thread']} / {p['us_2threads']}" for p in process_pairs),
+              file=sys.stderr, flush=True)
     result = {"machine": machine, "quick": args.quick, "repeats": args.repeats, "engine": rows,
-              "alternated": alternated, "goals_targets": GOALS, "reference": REFERENCE}
+              "alternated": alternated, "process_pairs": process_pairs, "goals_targets": GOALS,
+              "reference": REFERENCE}
     if not args.no_pipeline:
         result["pipeline"] = pipeline_cost(threads=max(args.threads), steps=1 if args.quick else 2)
         print(f"pipeline: {result['pipeline']}", file=sys.stderr)
@@ -302,7 +334,7 @@ def main(argv=None):
         import peers as peers_mod
         peers = peers_mod.run(quick=args.quick)
         result["peers"] = peers
-    result["goals"] = evaluate_goals(rows, peers, alternated)
+    result["goals"] = evaluate_goals(rows, peers, alternated, process_pairs)
     result["load_end"] = et.load_average()
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -151,9 +151,13 @@ def test_goals_take_ratios_within_alternated_rounds():
                   _alt("lattice-16^3-ns32", 1, 4096, [5.0, 7.0, 9.0]),
                   _alt("lattice-64^3-ns32", 1, 262144, [5.5, 7.7, 9.0]),
                   _alt("sod1d-900", 1, 900, [0.7, 1.3, 0.6, 0.95, 0.8])]
-    _, speedup, _, one_d, flat = run_all.evaluate_goals(rows, None, alternated)
+    pairs = [{"us_1thread": 4.0, "us_2threads": 2.1, "ratio": 4.0 / 2.1}, {"us_1thread": 5.0, "us_2threads": None},
+             {"us_1thread": 6.0, "us_2threads": 3.0, "ratio": 2.0}]
+    _, speedup, _, one_d, flat = run_all.evaluate_goals(rows, None, alternated, pairs)
     assert speedup["measured"] == pytest.approx(2.0) and speedup["met"] is True
     assert "separate processes 1.6" in speedup["reference"]
+    # The pairs of processes are reported beside the goal (a failed pair left out), not taken for it.
+    assert "2 pairs of processes back to back: median 1.95 (1.90, 2.00)" in speedup["reference"]
     assert one_d["measured"] == pytest.approx(0.8) and one_d["met"] is True
     assert "median of 5 windows in one process (0.6-1.3)" in one_d["reference"]
     assert "separate process's windows 1" in one_d["reference"]
