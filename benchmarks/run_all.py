@@ -89,9 +89,9 @@ def alternated_plan(quick: bool, threads) -> list:
 
 def tube_process_pairs(pairs: int, steps: int, repeats: int) -> list:
     """The tube on 1 and then 2 threads (the order swapped every other pair), each in a
-    fresh process, back to back: the 2-thread speed-up of a run as a user runs it,
-    within pairs seconds apart. (In one process, a 2-thread engine alternated with a
-    1-thread one ran ~5 % slower than beside another 2-thread engine on this VM.)"""
+    fresh process, back to back: the 2-thread speed-up of a run as a user runs it, from
+    pairs seconds apart. A check on the alternation, where a 2-thread engine once ran
+    ~5 % slower beside a 1-thread one than beside another 2-thread engine."""
     out = []
     for k in range(pairs):
         got = {}
