@@ -321,7 +321,7 @@ def main(argv=None):
     if 1 in args.threads and 2 in args.threads:
         process_pairs = tube_process_pairs(3 if args.quick else 7, steps=2 if args.quick else 4,
                                            repeats=1 if args.quick else 3)
-        print("process pairs: " + "; ".join(f"{p['us_1thread']} / {p['us_2threads']}" for p in process_pairs),
+        print("process pairs: " + "; ".join(f"{_g(p['us_1thread'])} / {_g(p['us_2threads'])}" for p in process_pairs),
               file=sys.stderr, flush=True)
     result = {"machine": machine, "quick": args.quick, "repeats": args.repeats, "engine": rows,
               "alternated": alternated, "process_pairs": process_pairs, "goals_targets": GOALS,
