@@ -27,6 +27,7 @@ pybind11_add_module(_engine
   cpp/particles.cpp
   cpp/cells.cpp
   cpp/density.cpp
+  cpp/drift.cpp
   cpp/forces.cpp
   cpp/timestep.cpp
   cpp/simulation.cpp

@@ -102,6 +102,7 @@ PYBIND11_MODULE(_engine, m) {
       .def_readwrite("density_tol", &Config::density_tol)
       .def_readwrite("threads", &Config::threads)
       .def_readwrite("simd", &Config::simd)
+      .def_readwrite("lazy_drift", &Config::lazy_drift)
       .def_readwrite("cell_skin", &Config::cell_skin);
 
   py::class_<Simulation>(m, "Simulation")

@@ -175,8 +175,8 @@ struct CellBatch {
              const double* fball = nullptr) {
     radius = radius_;
     skin = cells.skin;
-    const double walk = radius + 2 * skin, keep = radius + skin;
-    cells.cells_near(lo, hi, walk, near);
+    const double walk = cells.walk(radius), keep = radius + skin;
+    cells.cells_near(lo, hi, walk, near);  // the cells Drift::need notes
     double clo[3], chi[3];
     for (int k = 0; k < 3; ++k) {
       clo[k] = -0.5 * cells.box[k] + lo[k] * cells.width[k];

@@ -35,6 +35,9 @@ struct CellList {
   // from the cell it is listed in; searches widen their cell walks by it, never
   // their distance tests. skin_max is the most it may grow before a rebuild.
   double skin = 0, skin_max = 0;
+  // The cells holding every particle within `radius` of a cell's particles are
+  // those within radius + 2 skin of it (both ends may sit skin outside their cells).
+  double walk(double radius) const { return radius + 2 * skin; }
   bool reach_valid = false;  // hmax and reach describe the current supports (set_hmax, grow_hmax)
 
   // Build for particles at pos with cells no narrower than min_width.

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "cell_batch.hpp"
+#include "drift.hpp"
 #include "neighbours.hpp"
 
 namespace sph {
@@ -122,6 +123,7 @@ struct Solver {
   const IdealGas& eos;
   double H_cap;
   bool all_listed;  // density_list holds every particle
+  Drift* drift;     // cells not yet drifted to now, or null
 
   // Candidates of particle i within R: selected from the cell's batch when it
   // covers R, else found by a walk of the cell list (a support grown past it).
@@ -140,6 +142,7 @@ struct Solver {
       }
     } else {
       s.n = 0;
+      if (drift) drift->catch_up_walk(p, cells, i, R);
       for_each_neighbour(cells, p.pos, i, R, s.walk, [&](int64_t j, const double* d, double r2) {
         s.reserve(s.n + LANES);
         s.j[s.n] = (uint32_t)j; s.dx[s.n] = d[0]; s.dy[s.n] = d[1]; s.dz[s.n] = d[2]; s.r2[s.n] = r2;
@@ -339,6 +342,17 @@ struct Solver {
     int max_iter = 0;
     std::string failure;
     auto needs = [&](int64_t i) { return p.needs_density[i] != 0; };
+    // One batch for each block: within the largest first search radius of its particles.
+    std::vector<double> block_R(nblocks, 0.0);
+#pragma omp parallel for schedule(static) if (nblocks > 64)
+    for (int64_t b = 0; b < nblocks; ++b)
+      for (int64_t t = blocks[b].begin; t < blocks[b].end; ++t)
+        block_R[b] = std::max(block_R[b], cell_max(cells, todo[t], needs, [&](int64_t i) { return first_radius(i); }));
+    if (drift) {  // the cells the batches copy, drifted to now
+      for (int64_t b = 0; b < nblocks; ++b)
+        if (block_R[b] > 0.0) drift->need(cells, blocks[b].lo, blocks[b].hi, block_R[b]);
+      drift->catch_up_needed(p, cells);
+    }
 #pragma omp parallel reduction(+ : interactions) reduction(max : max_iter) if ((int64_t)p.density_list.size() > PARALLEL_MIN)
     {
 #pragma omp single
@@ -347,10 +361,7 @@ struct Solver {
 #pragma omp for schedule(dynamic, 1)
       for (int64_t b = 0; b < nblocks; ++b) {
         const Block& block = blocks[b];
-        // One batch for the block: within the largest first search radius of its particles.
-        double R = 0.0;
-        for (int64_t t = block.begin; t < block.end; ++t)
-          R = std::max(R, cell_max(cells, todo[t], needs, [&](int64_t i) { return first_radius(i); }));
+        const double R = block_R[b];
         if (R == 0.0) continue;
         s.batch.build(cells, p.pos, block.lo, block.hi, R);
         for (int64_t t = block.begin; t < block.end; ++t) {
@@ -462,7 +473,7 @@ void mark_inactive_cell(Particles& p, const CellList& cells, int64_t c, double H
 
 }  // namespace
 
-void mark_density_needs(Particles& p, const CellList& cells) {
+void mark_density_needs(Particles& p, const CellList& cells, Drift* drift) {
   const int64_t n = p.size(), nactive = (int64_t)p.active_list.size();
   // From whichever side is smaller: the active particles mark their neighbours,
   // or each inactive particle looks for an active one. The same set either way.
@@ -488,6 +499,24 @@ void mark_density_needs(Particles& p, const CellList& cells) {
   const std::vector<int64_t> todo = from_active ? cells_of(p.active_list, cells) : cells.morton;
   const int64_t ntodo = (int64_t)todo.size();
   const double* fball = p.fball.data();
+  // The largest support of the particles of each cell that search: active ones
+  // (from_active) or inactive ones.
+  std::vector<double> hmax(ntodo);
+#pragma omp parallel for schedule(static) if (ntodo > 64)
+  for (int64_t t = 0; t < ntodo; ++t)
+    hmax[t] = cell_max(cells, todo[t], [&](int64_t i) { return (bool)p.active[i] == from_active; },
+                       [&](int64_t i) { return fball[i]; });
+  if (drift && from_active) {  // the cells the batches below copy, drifted to now
+    for (int64_t t = 0; t < ntodo; ++t) {
+      if (hmax[t] == 0.0) continue;
+      int cc[3];
+      cells.cell_coords(todo[t], cc);
+      drift->need(cells, cc, cc, std::max(hmax[t], cells.reach[todo[t]]));
+    }
+    drift->catch_up_needed(p, cells);
+  } else if (drift) {
+    drift->catch_up_all(p, cells);
+  }
   std::vector<ThreadVector<uint32_t>> marked;  // per thread, from_active
 #pragma omp parallel if (n > PARALLEL_MIN)
   {
@@ -498,9 +527,7 @@ void mark_density_needs(Particles& p, const CellList& cells) {
 #pragma omp for schedule(dynamic, 4)
     for (int64_t t = 0; t < ntodo; ++t) {
       const int64_t c = todo[t];
-      // The particles of this cell that search: active ones (from_active) or inactive ones.
-      const double Hmax = cell_max(cells, c, [&](int64_t i) { return (bool)p.active[i] == from_active; },
-                                   [&](int64_t i) { return fball[i]; });
+      const double Hmax = hmax[t];
       if (Hmax == 0.0) continue;
       if (from_active) mark_from_active_cell(p, cells, c, Hmax, s, marked[tid]);
       else mark_inactive_cell(p, cells, c, Hmax, active_near, s);
@@ -518,10 +545,10 @@ void mark_density_needs(Particles& p, const CellList& cells) {
 }
 
 DensityResult compute_density(Particles& p, NeighbourLists& nb, const CellList& cells, const Kernel& K, const Config& cfg,
-                              const IdealGas& eos) {
+                              const IdealGas& eos, Drift* drift) {
   // The minimum image is exact only for supports shorter than half the box.
   const double H_cap = std::min(cfg.ball_size_limit, half_min_box(cfg) * (1.0 - 1e-12));
-  const Solver solver{p, nb, cells, K, cfg, eos, H_cap, (int64_t)p.density_list.size() == p.size()};
+  const Solver solver{p, nb, cells, K, cfg, eos, H_cap, (int64_t)p.density_list.size() == p.size(), drift};
   switch (K.type) {  // the kernel type a constant in each loop
     case CUBIC_SPLINE: return solver.run<CUBIC_SPLINE>();
     case WENDLAND_C2: return solver.run<WENDLAND_C2>();

@@ -8,6 +8,7 @@
 
 #include "cells.hpp"
 #include "config.hpp"
+#include "drift.hpp"
 #include "eos.hpp"
 #include "kernels.hpp"
 #include "particles.hpp"
@@ -25,14 +26,16 @@ struct DensityResult {
 // needs_density set, then P and c from the predicted thermal variable; their
 // gather lists (every j with r_ij < H_i) go into nb, and into nb.unmarked the
 // entries of active particles' lists without needs_density (a support grown past
-// the one mark_density_needs searched with).
+// the one mark_density_needs searched with). With a drift, the cells the pass
+// reads are first brought to the current time.
 DensityResult compute_density(Particles& p, NeighbourLists& nb, const CellList& cells, const Kernel& K, const Config& cfg,
-                              const IdealGas& eos);
+                              const IdealGas& eos, Drift* drift = nullptr);
 
 // Sets needs_density (and clears it elsewhere) for every particle within the
 // support of an active particle or holding one in its own: r^2 < max(H_i, H_j)^2,
-// the particles whose density the active ones' forces read. Needs cells.reach current.
-void mark_density_needs(Particles& p, const CellList& cells);
+// the particles whose density the active ones' forces read. Needs cells.reach
+// current. With a drift, the cells the marking reads are first brought to the current time.
+void mark_density_needs(Particles& p, const CellList& cells, Drift* drift = nullptr);
 
 // u, P, c and the Balsara factor of particle i from its predicted thermal variable.
 void update_thermo(Particles& p, const IdealGas& eos, int64_t i);

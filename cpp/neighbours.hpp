@@ -25,7 +25,7 @@ inline void for_each_neighbour(const CellList& cells, const Vec3Array& pos, int6
   // particles, like every listed particle, may sit up to skin outside it.
   int c[3];
   cells.cell_coords(cells.cell_of[i], c);
-  const double search = radius + cells.skin, walk = radius + 2 * cells.skin;
+  const double search = radius + cells.skin, walk = cells.walk(radius);  // as Drift::catch_up_walk
   int key[6] = {c[0], c[1], c[2], 0, 0, 0};
   for (int k = 0; k < cells.dim; ++k) key[3 + k] = (int)std::ceil(walk / cells.width[k]);
   bool same = scratch.owner == &cells;

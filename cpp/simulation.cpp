@@ -8,6 +8,7 @@
 #include "density.hpp"
 #include "forces.hpp"
 #include "neighbours.hpp"
+#include "step_ends.hpp"
 #include "timestep.hpp"
 
 namespace sph {
@@ -96,6 +97,7 @@ Simulation::Simulation(const Vec3Array& pos, const Vec3Array& vel, const ScalarA
 // unwrapped, so each keeps the periodic image of the cell it is listed in.
 void Simulation::rebuild_cells() {
   PhaseTimer timer(phase_seconds_[PHASE_CELLS]);
+  drift_.catch_up_all(p_, cells_);  // every particle is read
   const int64_t n = p_.size();
 #pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
   for (int64_t i = 0; i < n; ++i)
@@ -104,6 +106,8 @@ void Simulation::rebuild_cells() {
       x -= cfg_.box[k] * std::floor(x / cfg_.box[k] + 0.5);
     }
   cells_.build(p_.pos, cfg_.dim, cfg_.box, cell_width_);
+  drift_.rebuilt(cells_);
+  speeds_.invalidate(cells_);
   // Drift up to a quarter cell (by default) before the next build: searches walk
   // a little further, and substeps with few active particles skip the build.
   cells_.skin_max = cfg_.cell_skin * cell_width_;
@@ -199,6 +203,7 @@ void Simulation::restore_and_throw(const std::string& msg) {
   if (saved_.size() == p_.size()) {
     // Same sizes, so every array is copied into its existing buffer: numpy views stay valid.
     p_ = saved_;
+    drift_.clear();  // the start of the step: nothing owed
     time_ = saved_time_;
     next_rung_ready_ = false;
     list_perm_.clear();
@@ -215,7 +220,7 @@ void Simulation::density_pass(const char* when, bool cells_current) {
   DensityResult res;
   {
     PhaseTimer timer(phase_seconds_[PHASE_DENSITY]);
-    res = sph::compute_density(p_, nb_, cells_, kernel_, cfg_, eos_);
+    res = sph::compute_density(p_, nb_, cells_, kernel_, cfg_, eos_, &drift_);
   }
   nb_.gather_valid = (int64_t)p_.density_list.size() == p_.size();
   {
@@ -332,65 +337,87 @@ void Simulation::force_pass(const char* when) {
   if (i >= 0) fault(i, "energy derivative is not finite");
 }
 
-// One pass over every particle per substep: the opening kicks of the steps that
-// start now (damping first, as pkdgrav3), the drift by dt to tick Tn, and the
-// active flags and list of the steps that end at Tn (in index order: each
-// thread's contiguous range, joined in thread order).
+// The start of a substep: the opening kicks of the steps that start now (damping
+// first, as pkdgrav3; every particle's at a base step's first substep), the drift
+// by dt to tick Tn (owed by every cell: see drift.hpp), and the active flags and
+// list of the steps that end at Tn (in index order: each thread's contiguous
+// range, joined in thread order).
 void Simulation::open_and_drift(const std::vector<int64_t>& t_start, const std::vector<int64_t>& t_end,
-                                std::vector<uint8_t>& opening, int64_t Tn, double dt, double dDelta,
-                                double damp_rate, int64_t& shortest, int64_t& longest) {
+                                const std::vector<uint32_t>* openers, StepEnds& ends, int64_t Tn, double dt,
+                                double dDelta, double damp_rate, int64_t& shortest, int64_t& longest) {
   const int64_t n = p_.size();
-  auto ticks_to_time = [&](int64_t ticks) { return sph::ticks_to_time(ticks, dDelta); };
-  int64_t bad = -1;
-  int bad_axis = 0;
-  double vmax2 = 0.0;
+  auto open = [&](int64_t i) {
+    const double half = 0.5 * sph::ticks_to_time(t_end[i] - t_start[i], dDelta);
+    if (damp_rate > 0) p_.vel.row(i) *= std::exp(-damp_rate * half);
+    p_.vpred.row(i) = p_.vel.row(i);
+    p_.entpred[i] = p_.ent[i];
+    p_.vel.row(i) += p_.acc.row(i) * half;
+    p_.ent[i] += p_.dent[i] * half;
+  };
   int64_t first = shortest, last = longest;
-  std::vector<ThreadVector<uint32_t>> active_parts;
-#pragma omp parallel if (n > PARALLEL_MIN)
-  {
-#pragma omp single
-    active_parts.resize(thread_count());
-    std::vector<uint32_t>& mine = active_parts[thread_index()];
-#pragma omp for schedule(static) reduction(min : first) reduction(max : last, vmax2)
-    for (int64_t i = 0; i < n; ++i) {
-      if (opening[i]) {
-        opening[i] = 0;
+  if (openers) {
+    const int64_t nopen = (int64_t)openers->size();
+#pragma omp parallel for schedule(static) reduction(min : first) reduction(max : last) if (nopen > PARALLEL_MIN)
+    for (int64_t k = 0; k < nopen; ++k) {
+      const int64_t i = (*openers)[k];
+      open(i);
+      first = std::min(first, t_end[i] - t_start[i]);
+      last = std::max(last, t_end[i] - t_start[i]);
+    }
+  } else {  // cell by cell: each cell's speeds measured while its particles are in cache
+    speeds_.invalidate(cells_);
+    const int64_t nc = cells_.ncells();
+#pragma omp parallel for schedule(dynamic, 64) reduction(min : first) reduction(max : last) if (n > PARALLEL_MIN)
+    for (int64_t c = 0; c < nc; ++c) {
+      for (int64_t q = cells_.start[c]; q < cells_.start[c + 1]; ++q) {
+        const int64_t i = cells_.index[q];
+        open(i);
         first = std::min(first, t_end[i] - t_start[i]);
         last = std::max(last, t_end[i] - t_start[i]);
-        const double half = 0.5 * ticks_to_time(t_end[i] - t_start[i]);
-        if (damp_rate > 0) p_.vel.row(i) *= std::exp(-damp_rate * half);
-        p_.vpred.row(i) = p_.vel.row(i);
-        p_.entpred[i] = p_.ent[i];
-        p_.vel.row(i) += p_.acc.row(i) * half;
-        p_.ent[i] += p_.dent[i] * half;
       }
-      double v2 = 0.0;
-      for (int k = 0; k < cfg_.dim; ++k) {
-        const double dx = p_.vel(i, k) * dt;
-        if (!(std::fabs(dx) <= 0.5 * cfg_.box[k])) {
-#pragma omp critical
-          if (bad < 0 || i < bad) { bad = i; bad_axis = k; }
-        }
-        p_.pos(i, k) += dx;
-        p_.vpred(i, k) += p_.acc(i, k) * dt;
-        v2 += p_.vel(i, k) * p_.vel(i, k);
-      }
-      vmax2 = std::max(vmax2, v2);
-      p_.entpred[i] += p_.dent[i] * dt;
-      const bool ends = t_end[i] == Tn;
-      p_.active[i] = ends;
-      if (ends) mine.push_back((uint32_t)i);
+      speeds_.measure(p_, cells_, c);
     }
   }
   shortest = first;
   longest = last;
-  p_.active_list.clear();
-  for (const auto& part : active_parts) p_.active_list.insert(p_.active_list.end(), part.begin(), part.end());
-  cells_.skin += std::sqrt(vmax2) * dt;  // no particle moved further from its cell
-  if (bad >= 0) {
-    const double dx = p_.vel(bad, bad_axis) * dt;
-    fault(bad, std::string("moved ") + fmt(dx) + " along " + AXIS[bad_axis] + " in one substep of " + fmt(dt) +
-                   ", more than half the box (" + fmt(0.5 * cfg_.box[bad_axis]) + "); the time step is too long");
+  speeds_.refresh(p_, cells_);  // the cells whose particles were kicked since
+  // The flags of the last substep's active particles (of every particle at a step's first) cleared.
+  if (openers) for (uint32_t i : p_.active_list) p_.active[i] = 0;
+  else std::fill(p_.active.begin(), p_.active.end(), 0);
+  if (ends.take(Tn, t_end, p_.active_list)) {
+    for (uint32_t i : p_.active_list) p_.active[i] = 1;
+  } else {  // many end now: a scan
+    std::vector<ThreadVector<uint32_t>> active_parts;
+#pragma omp parallel if (n > PARALLEL_MIN)
+    {
+#pragma omp single
+      active_parts.resize(thread_count());
+      std::vector<uint32_t>& mine = active_parts[thread_index()];
+#pragma omp for schedule(static)
+      for (int64_t i = 0; i < n; ++i) {
+        const bool ending = t_end[i] == Tn;
+        p_.active[i] = ending;
+        if (ending) mine.push_back((uint32_t)i);
+      }
+    }
+    for (const auto& part : active_parts) p_.active_list.insert(p_.active_list.end(), part.begin(), part.end());
+  }
+  drift_.add(dt, cells_);
+  if (!cfg_.lazy_drift) drift_.catch_up_all(p_, cells_);
+  cells_.skin += std::sqrt(speeds_.v2max()) * dt;  // no particle moved further from its cell
+  for (int k = 0; k < cfg_.dim; ++k) {
+    if (speeds_.vabs_max(k) * dt <= 0.5 * cfg_.box[k]) continue;
+    // |v dt| rounds as |v| dt does, so the bound finds every particle the test below does.
+    const int64_t bad = first_where(n, [&](int64_t i) {
+      for (int a = 0; a < cfg_.dim; ++a)
+        if (!(std::fabs(p_.vel(i, a) * dt) <= 0.5 * cfg_.box[a])) return true;
+      return false;
+    });
+    int axis = 0;
+    while (std::fabs(p_.vel(bad, axis) * dt) <= 0.5 * cfg_.box[axis]) ++axis;
+    const double dx = p_.vel(bad, axis) * dt;
+    fault(bad, std::string("moved ") + fmt(dx) + " along " + AXIS[axis] + " in one substep of " + fmt(dt) +
+                   ", more than half the box (" + fmt(0.5 * cfg_.box[axis]) + "); the time step is too long");
   }
 }
 
@@ -438,17 +465,21 @@ StepStats Simulation::step(double dDelta) {
   // step); a woken particle's step is cut short, so ends are stored, not derived.
   std::vector<int64_t> t_start(n, 0), t_end(n);
   for (int64_t i = 0; i < n; ++i) t_end[i] = len(p_.rung[i]);
-  std::vector<uint8_t> opening(n, 1);
+  StepEnds ends;
+  ends.start(t_end);
+  // The particles whose steps start at the next substep: every one at the first.
+  std::vector<uint32_t> opening;
+  bool all_open = true;
   auto ticks_to_time = [&](int64_t ticks) { return sph::ticks_to_time(ticks, dDelta); };
   int64_t T = 0;
   while (T < Tend) {
-    int64_t Tn = Tend;  // the next sync: the earliest end of a particle's step
-#pragma omp parallel for schedule(static) reduction(min : Tn) if (n > PARALLEL_MIN)
-    for (int64_t i = 0; i < n; ++i) Tn = std::min(Tn, t_end[i]);
+    const int64_t Tn = ends.next();  // the next sync: the earliest end of a particle's step
     const double delta = ticks_to_time(Tn - T);
     phase_ = "drift";
     int64_t shortest = Tend, longest = 0;  // of the particle steps begun now
-    open_and_drift(t_start, t_end, opening, Tn, delta, dDelta, damp_rate, shortest, longest);
+    open_and_drift(t_start, t_end, all_open ? nullptr : &opening, ends, Tn, delta, dDelta, damp_rate, shortest,
+                   longest);
+    all_open = false;
     if (longest > 0) {
       st.dt_min = std::min(st.dt_min, ticks_to_time(shortest));
       st.dt_max = std::max(st.dt_max, ticks_to_time(longest));
@@ -456,7 +487,7 @@ StepStats Simulation::step(double dDelta) {
     time_ = saved_time_ + ticks_to_time(Tn);
     // Whose density the active particles (those whose step ends now) need.
     const int64_t nactive = (int64_t)p_.active_list.size();
-    if (nactive == n) {
+    if (nactive == n) {  // (its density pass rebuilds the cells, bringing every particle to now)
       p_.set_all_need_density();
     } else {
       if (cells_.skin > cells_.skin_max || cfg_.cell_skin <= 0) rebuild_cells();  // else an earlier substep's cells serve
@@ -465,7 +496,7 @@ StepStats Simulation::step(double dDelta) {
         cells_.set_hmax(p_.fball);
       }
       PhaseTimer timer(phase_seconds_[PHASE_MARKING]);
-      mark_density_needs(p_, cells_);
+      mark_density_needs(p_, cells_, &drift_);
     }
     density_pass("density", nactive != n);  // a full substep rebuilds the cells
     force_pass("forces");
@@ -491,7 +522,11 @@ StepStats Simulation::step(double dDelta) {
       p_.rung[i] = rn;
       t_start[i] = Tn;
       t_end[i] = Tn + len(rn);
-      opening[i] = 1;
+    }
+    for (int64_t k = 0; k < nactive; ++k) speeds_.touch(cells_, p_.active_list[k]);  // kicked
+    if (!base_end) {
+      opening = p_.active_list;
+      ends.add_all(p_.active_list, t_end);
     }
     if (bad_ent < n)
       fault(bad_ent, std::string(cfg_.isentropic ? "entropy function A" : "internal energy u") + " = " +
@@ -509,9 +544,11 @@ StepStats Simulation::step(double dDelta) {
           const int64_t L = len(floor_rung);
           const int64_t end = (Tn / L + 1) * L;  // the next end a rung floor_rung step can have
           if (end >= t_end[j]) return;
+          ends.move((uint32_t)j, t_end[j], end);
           const double cut = 0.5 * (ticks_to_time(t_end[j] - t_start[j]) - ticks_to_time(end - t_start[j]));
           p_.vel.row(j) -= p_.acc.row(j) * cut;
           p_.ent[j] -= p_.dent[j] * cut;
+          speeds_.touch(cells_, j);
           t_end[j] = end;
           p_.rung[j] = floor_rung;
         };
@@ -522,6 +559,7 @@ StepStats Simulation::step(double dDelta) {
     T = Tn;
     ++st.substeps;
   }
+  drift_.clear();  // the last substep was a full one: every particle is current
   ++steps_;
   st.time = time_;
   int rmax = 0;

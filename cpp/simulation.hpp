@@ -10,12 +10,15 @@
 
 #include "cells.hpp"
 #include "config.hpp"
+#include "drift.hpp"
 #include "eos.hpp"
 #include "forces.hpp"
 #include "kernels.hpp"
 #include "particles.hpp"
 
 namespace sph {
+
+class StepEnds;
 
 struct SimulationFault : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -76,9 +79,10 @@ class Simulation {
   void rebuild_cells();
   void density_pass(const char* when, bool cells_current = false);
   void force_pass(const char* when);
+  // openers: the particles whose steps start now (null: all of them).
   void open_and_drift(const std::vector<int64_t>& t_start, const std::vector<int64_t>& t_end,
-                      std::vector<uint8_t>& opening, int64_t Tn, double dt, double dDelta, double damp_rate,
-                      int64_t& shortest, int64_t& longest);
+                      const std::vector<uint32_t>* openers, StepEnds& ends, int64_t Tn, double dt,
+                      double dDelta, double damp_rate, int64_t& shortest, int64_t& longest);
   void restore_and_throw(const std::string& msg);
   void sort_by_cell();
   void set_cell_width();  // 2 x the median fBall
@@ -96,6 +100,8 @@ class Simulation {
   NeighbourLists nb_;
   ForceScratch force_scratch_;
   CellList cells_;
+  Drift drift_;        // the drifts cells owe within a base step (empty between steps)
+  CellSpeeds speeds_;  // per-cell velocity maxima: the skin and the half-box guard
   double cell_width_ = 0;  // 2 x the median fBall at the last sort
   // The next step's starting rungs, found at the end of a step (while its lists
   // are current) for a next step of the same dDelta; cleared by any change of state.

@@ -112,6 +112,32 @@ def test_restart_with_wake_ups_is_bit_identical_in_3d():
     continued_equals_whole(pos, vel, mass, u, cfg)
 
 
+@pytest.mark.parametrize("dim,n,box", [(1, 800, (1.0, 1.0, 1.0)), (2, 3000, (1.0, 0.5, 1.0)), (3, 5000, (4.0, 0.5, 0.5))])
+def test_lazy_drift_gives_the_bits_of_drifting_every_particle(dim, n, box):
+    """A substep drifts only the cells its passes read; the rest replay their owed drifts
+    when first read (drift.hpp). Through rungs, wake-ups, cells rebuilt within a step
+    (fast particles use up the skin) and every particle's kick, the run must end bit for
+    bit where one drifting every particle every substep does."""
+    pos, vel, mass, u = hot_spot_gas(7, n, box)
+    pos[:, dim:] = vel[:, dim:] = 0.0
+    vel *= 10.0
+    runs = []
+    for lazy in (True, False):
+        cfg = EngineConfig(dim=dim, box=box, kernel=0, n_smooth={1: 6, 2: 20, 3: 32}[dim], alpha=1.0, beta=2.0,
+                           threads=2, lazy_drift=lazy)
+        eng = Engine(pos, vel, mass, u, cfg)
+        runs.append(([eng.step(0.01) for _ in range(4)], eng))
+    (lazy_recs, lazy), (eager_recs, eager) = runs
+    assert max(r.substeps for r in lazy_recs) >= 8
+    # Partial substeps with few particles active: most cells are left owing.
+    assert sum(r.particle_updates for r in lazy_recs) < 0.5 * n * sum(r.substeps for r in lazy_recs)
+    for a, b in zip(lazy_recs, eager_recs):
+        assert a.rung_histogram == b.rung_histogram and a.particle_updates == b.particle_updates
+        assert (a.kinetic, a.thermal) == (b.kinetic, b.thermal)
+    for name in ("pos", "vel", "rho", "fball", "u"):
+        assert np.array_equal(lazy.get(name), eager.get(name)), name
+
+
 def marked_by_brute_force(pos, fball, box, dim, active):
     """Active particles and every particle with an active one at r < max(H_i, H_j)."""
     L = np.asarray(box[:dim])

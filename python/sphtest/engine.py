@@ -44,6 +44,7 @@ class EngineConfig:
     density_tol: float = 1e-4          # dSphDensityTol
     threads: int = 0                   # --threads (0: OMP_NUM_THREADS or all cores)
     simd: bool = True                  # vector kernels where the CPU has them (False: the scalar loops)
+    lazy_drift: bool = True            # drift only the cells a substep reads (False: every particle)
     cell_skin: float = 0.25            # drift before a substep rebuilds its cells, in cell widths (0: always)
 
     @classmethod
