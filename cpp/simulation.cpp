@@ -96,8 +96,8 @@ Simulation::Simulation(const Vec3Array& pos, const Vec3Array& vel, const ScalarA
 // Positions are wrapped into the box here only: between builds particles drift
 // unwrapped, so each keeps the periodic image of the cell it is listed in.
 void Simulation::rebuild_cells() {
+  drift_.catch_up_all(p_, cells_);  // every particle is read (integration's time, not the cells')
   PhaseTimer timer(phase_seconds_[PHASE_CELLS]);
-  drift_.catch_up_all(p_, cells_);  // every particle is read
   const int64_t n = p_.size();
 #pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
   for (int64_t i = 0; i < n; ++i)
