@@ -10,9 +10,8 @@ times one base step a window. ``--peers`` adds PySPH on the same 1D and 3D Sod I
 ratios (the 2-thread speed-up, O(N) flatness) are measured again with their cases
 alternated in one process, a window of each in turn, and taken within each round:
 on a shared VM the host's speed drifts by tens of percent between separate runs. The
-1D tube's goal is the median of 15 of its short windows in one process. Beside the
-speed-up goal stand the ratios of 7 pairs of 1- and 2-thread tube processes run back
-to back.
+1D tube times 15 windows (its windows are short). Beside the speed-up goal stand the
+ratios of 7 pairs of 1- and 2-thread tube processes run back to back.
 
 Writes benchmarks/results/latest.json and latest.md (commit, CPU, cores, load).
 """
@@ -50,22 +49,26 @@ REFERENCE = {
 }
 
 
-def plan(quick: bool, threads) -> list:
-    """(group, kind, size, nSmooth, threads, steps per window) of every engine case."""
+def plan(quick: bool, threads, repeats: int) -> list:
+    """(group, kind, size, nSmooth, threads, steps per window, windows) of every engine case."""
     big = not quick
     steps3d, steps1d = (1, 5) if quick else (2, 10)
+    # The 1D tube's window is 0.1 s: three of them are a sample of the host's speed,
+    # not of the engine's (0.91 us against 0.64 for the same work in the next row of
+    # one run). Fifteen cost 2 s.
+    windows1d = repeats if quick else max(repeats, 15)
     rows = []
     for side in (16, 32) + ((64,) if big else ()):
         for ns in (32.0, 64.0):
             for t in threads:
-                rows.append(("throughput", "lattice", side, ns, t, steps3d))
+                rows.append(("throughput", "lattice", side, ns, t, steps3d, repeats))
     for t in threads:
-        rows.append(("sod3d", "sod3d", 64, 48.0, t, steps3d))
+        rows.append(("sod3d", "sod3d", 64, 48.0, t, steps3d, repeats))
     for t in threads:
-        rows.append(("sod1d", "sod1d", 800, None, t, steps1d))
+        rows.append(("sod1d", "sod1d", 800, None, t, steps1d, windows1d))
     for side in (32,) + ((64,) if big else ()):
         for t in threads:
-            rows.append(("sedov3d", "sedov3d", side, 32.0, t, steps3d))
+            rows.append(("sedov3d", "sedov3d", side, 32.0, t, steps3d, repeats))
     return rows
 
 
@@ -79,11 +82,6 @@ def alternated_plan(quick: bool, threads) -> list:
         out.append(([("sod3d", 64, 48.0, 1), ("sod3d", 64, 48.0, 2)], 2 if quick else 4, 3 if quick else 15))
     sides = (16, 32) if quick else (16, 32, 64)
     out.append(([("lattice", side, 32.0, 1) for side in sides], 1 if quick else 2, 3 if quick else 9))
-    if 1 in threads:
-        # The 1D tube's window is 0.1 s: three of them are a sample of the host's
-        # speed, not of the engine's (0.91 us against 0.64 for the same work in the
-        # next row of one run). Fifteen cost 2 s.
-        out.append(([("sod1d", 800, None, 1)], 5 if quick else 10, 3 if quick else 15))
     return out
 
 
@@ -184,12 +182,11 @@ def evaluate_goals(rows, peers=None, alternated=(), process_pairs=()) -> list:
                 "target": f">= {GOALS['sod3d_vs_pysph']}", "measured": ratio,
                 "met": None if ratio is None else ratio >= GOALS["sod3d_vs_pysph"],
                 "reference": f"PySPH 1.0b2 published {REFERENCE['PySPH 1.0b2']['sod3d_us_per_particle_step']} us"})
-    d1_separate = _median(find(rows, "sod1d-", 1), "us_per_update")
-    d1_windows = find(alternated, "sod1d-", 1)
-    d1_windows = d1_windows["per_round"] if d1_windows else []
-    d1 = statistics.median(d1_windows) if d1_windows else d1_separate
+    d1_row = find(rows, "sod1d-", 1)
+    d1 = _median(d1_row, "us_per_update")
+    d1_windows = d1_row["us_per_update"].get("values", []) if d1_row else []
     how = (f"median of {len(d1_windows)} windows in one process ({min(d1_windows):.3g}-{max(d1_windows):.3g}); "
-           f"median of the separate process's windows {_g(d1_separate)}; " if d1_windows else "")
+           if d1_windows else "")
     out.append({"goal": "1D Sod (800 + 100), us/update, 1 thread", "target": f"<= {GOALS['sod1d_us']}",
                 "measured": d1, "met": None if d1 is None else d1 <= GOALS["sod1d_us"],
                 "reference": f"{how}SWIFT {REFERENCE['SWIFT']['sod1d_us']}; "
@@ -236,7 +233,8 @@ def markdown(result: dict) -> str:
              f"- engine build(s) measured: {', '.join(builds)}"
              + (" — **the engine was rebuilt during the run: cases are not comparable**" if len(builds) > 1 else ""),
              f"- load average at start {m['load_average']}, at end {result['load_end']}",
-             f"- {result['repeats']} timed windows a case after 1 warm-up step; median (spread = (max - min)/median)",
+             f"- {result['repeats']} timed windows a case (the 1D tube 15) after 1 warm-up step; median "
+             "(spread = (max - min)/median)",
              "", "## Goals", "", "| goal | target | measured | met | reference |", "|---|---|---|---|---|"]
     for g in result["goals"]:
         met = "—" if g["met"] is None else ("yes" if g["met"] else "**no**")
@@ -304,8 +302,8 @@ def main(argv=None):
     print(f"sphtest benchmarks: commit {machine['git']}, {machine['cpu']}, {machine['cores']} cores, "
           f"load {machine['load_average']}", file=sys.stderr)
     rows = []
-    for group, kind, size, ns, t, steps in plan(args.quick, args.threads):
-        row = et.measure_in_subprocess(kind, size, ns, t, steps=steps, repeats=args.repeats)
+    for group, kind, size, ns, t, steps, windows in plan(args.quick, args.threads, args.repeats):
+        row = et.measure_in_subprocess(kind, size, ns, t, steps=steps, repeats=windows)
         row["group"] = group
         rows.append(row)
         print(et.fmt_row(row), file=sys.stderr, flush=True)

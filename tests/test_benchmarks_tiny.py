@@ -118,8 +118,9 @@ def test_spread_is_median_and_relative_range():
     assert s["spread"] == pytest.approx(1.0)
 
 
-def _row(scene, threads, us):
-    return {"scene": scene, "threads": threads, "us_per_update": {"median": us}}
+def _row(scene, threads, us, windows=None):
+    return {"scene": scene, "threads": threads,
+            "us_per_update": et.spread(windows) if windows else {"median": us}}
 
 
 def test_goals_compute_speedup_flatness_and_verdicts():
@@ -144,13 +145,13 @@ def _alt(scene, threads, n, per_round):
 def test_goals_take_ratios_within_alternated_rounds():
     # The host slows down between rounds: the separate medians give 1.6x and 40 %,
     # the ratios within each round 2.0x and 10 %.
-    # The 1D tube's goal is the median of its many windows, not of the separate three.
-    rows = [_row("sod3d-18432", 1, 4.0), _row("sod3d-18432", 2, 2.5), _row("sod1d-900", 1, 1.0),
+    # The 1D tube's goal is the median of its many windows.
+    rows = [_row("sod3d-18432", 1, 4.0), _row("sod3d-18432", 2, 2.5),
+            _row("sod1d-900", 1, None, [0.7, 1.3, 0.6, 0.95, 0.8]),
             _row("lattice-16^3-ns32", 1, 5.0), _row("lattice-64^3-ns32", 1, 7.0)]
     alternated = [_alt("sod3d-18432", 1, 18432, [4.0, 6.0, 8.0]), _alt("sod3d-18432", 2, 18432, [2.0, 3.0, 4.0]),
                   _alt("lattice-16^3-ns32", 1, 4096, [5.0, 7.0, 9.0]),
-                  _alt("lattice-64^3-ns32", 1, 262144, [5.5, 7.7, 9.0]),
-                  _alt("sod1d-900", 1, 900, [0.7, 1.3, 0.6, 0.95, 0.8])]
+                  _alt("lattice-64^3-ns32", 1, 262144, [5.5, 7.7, 9.0])]
     pairs = [{"us_1thread": 4.0, "us_2threads": 2.1, "ratio": 4.0 / 2.1}, {"us_1thread": 5.0, "us_2threads": None},
              {"us_1thread": 6.0, "us_2threads": 3.0, "ratio": 2.0}]
     _, speedup, _, one_d, flat = run_all.evaluate_goals(rows, None, alternated, pairs)
@@ -160,7 +161,6 @@ def test_goals_take_ratios_within_alternated_rounds():
     assert "2 pairs of processes back to back: median 1.95 (1.90, 2.00)" in speedup["reference"]
     assert one_d["measured"] == pytest.approx(0.8) and one_d["met"] is True
     assert "median of 5 windows in one process (0.6-1.3)" in one_d["reference"]
-    assert "separate process's windows 1" in one_d["reference"]
     assert flat["measured"] == pytest.approx(0.1) and flat["met"] is True  # rounds 10 %, 10 %, 0 %
     assert "16^3 to 64^3" in flat["goal"]
 
