@@ -30,7 +30,6 @@ class Drift {
   void clear() { dts_.clear(); done_.clear(); }
   // A substep's drift by dt, owed by every cell from now on.
   void add(double dt, const CellList& cells);
-  bool owed() const { return !dts_.empty(); }
   // Bring every cell to the current time (before anything reads all particles).
   void catch_up_all(Particles& p, const CellList& cells);
   // Note the cells a search of `radius` around the particles of cells lo..hi (grid
