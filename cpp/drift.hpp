@@ -62,8 +62,6 @@ class CellSpeeds {
   void invalidate(const CellList& cells);
   // The cell of particle i had a velocity changed.
   void touch(const CellList& cells, int64_t i) { stale_[cells.cell_of[i]] = 1; }
-  // The maxima of cell c, from its particles (no longer stale).
-  void measure(const Particles& p, const CellList& cells, int64_t c);
   // Recompute the stale cells; then the maxima over all particles.
   void refresh(const Particles& p, const CellList& cells);
   double v2max() const { return v2max_; }
@@ -71,6 +69,8 @@ class CellSpeeds {
   double vabs_max(int k) const { return vabs_max_[k]; }
 
  private:
+  // The maxima of cell c, from its particles (no longer stale).
+  void measure(const Particles& p, const CellList& cells, int64_t c);
   std::vector<uint8_t> stale_;
   std::vector<double> v2_, vabs_;  // per cell; vabs_ 3 per cell
   double v2max_ = 0, vabs_max_[3] = {0, 0, 0};

@@ -364,23 +364,18 @@ void Simulation::open_and_drift(const std::vector<int64_t>& t_start, const std::
       first = std::min(first, t_end[i] - t_start[i]);
       last = std::max(last, t_end[i] - t_start[i]);
     }
-  } else {  // cell by cell: each cell's speeds measured while its particles are in cache
-    speeds_.invalidate(cells_);
-    const int64_t nc = cells_.ncells();
-#pragma omp parallel for schedule(dynamic, 64) reduction(min : first) reduction(max : last) if (n > PARALLEL_MIN)
-    for (int64_t c = 0; c < nc; ++c) {
-      for (int64_t q = cells_.start[c]; q < cells_.start[c + 1]; ++q) {
-        const int64_t i = cells_.index[q];
-        open(i);
-        first = std::min(first, t_end[i] - t_start[i]);
-        last = std::max(last, t_end[i] - t_start[i]);
-      }
-      speeds_.measure(p_, cells_, c);
+  } else {
+#pragma omp parallel for schedule(static) reduction(min : first) reduction(max : last) if (n > PARALLEL_MIN)
+    for (int64_t i = 0; i < n; ++i) {
+      open(i);
+      first = std::min(first, t_end[i] - t_start[i]);
+      last = std::max(last, t_end[i] - t_start[i]);
     }
+    speeds_.invalidate(cells_);
   }
   shortest = first;
   longest = last;
-  speeds_.refresh(p_, cells_);  // the cells whose particles were kicked since
+  speeds_.refresh(p_, cells_);  // the cells whose particles were kicked since (every cell at a step's first substep)
   // The flags of the last substep's active particles (of every particle at a step's first) cleared.
   if (openers) for (uint32_t i : p_.active_list) p_.active[i] = 0;
   else std::fill(p_.active.begin(), p_.active.end(), 0);
@@ -463,8 +458,16 @@ StepStats Simulation::step(double dDelta) {
   st.dt_max = 0;
   // Each particle's current step runs from tick t_start to t_end (of 2^TB per base
   // step); a woken particle's step is cut short, so ends are stored, not derived.
-  std::vector<int64_t> t_start(n, 0), t_end(n);
-  for (int64_t i = 0; i < n; ++i) t_end[i] = len(p_.rung[i]);
+  // (Kept between steps: fresh 16 MB blocks at 128^3 cost their page faults every step.)
+  std::vector<int64_t>& t_start = t_start_;
+  std::vector<int64_t>& t_end = t_end_;
+  t_start.resize(n);
+  t_end.resize(n);
+#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
+  for (int64_t i = 0; i < n; ++i) {
+    t_start[i] = 0;
+    t_end[i] = len(p_.rung[i]);
+  }
   StepEnds ends;
   ends.start(t_end);
   // The particles whose steps start at the next substep: every one at the first.

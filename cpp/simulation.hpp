@@ -102,6 +102,7 @@ class Simulation {
   CellList cells_;
   Drift drift_;        // the drifts cells owe within a base step (empty between steps)
   CellSpeeds speeds_;  // per-cell velocity maxima: the skin and the half-box guard
+  std::vector<int64_t> t_start_, t_end_;  // each particle's current step, in ticks of the base step
   double cell_width_ = 0;  // 2 x the median fBall at the last sort
   // The next step's starting rungs, found at the end of a step (while its lists
   // are current) for a next step of the same dDelta; cleared by any change of state.

@@ -14,52 +14,49 @@ namespace sph {
 
 class StepEnds {
  public:
-  // Every particle's step ends at t_end[i] (a base step's start): the ends
-  // counted, then the particles of the ticks of few listed (increasing).
+  // Every particle's step ends at t_end[i] (a base step's start). One pass: each
+  // thread counts its particles by end and lists them, until a list holds 1/16 of
+  // all particles (its tick is then one of many, found by a scan).
   void start(const std::vector<int64_t>& t_end) {
     const int64_t n = (int64_t)t_end.size();
     n_ = n;
     ticks_.clear();
-    // Few distinct ends at a step's start (one per rung).
-    std::vector<std::vector<std::pair<int64_t, int64_t>>> counts;
+    struct Part { int64_t T, count; bool dropped; std::vector<uint32_t> who; };
+    std::vector<std::vector<Part>> parts;  // per thread; few distinct ends (one per rung)
 #pragma omp parallel if (n > PARALLEL_MIN)
     {
 #pragma omp single
-      counts.resize(thread_count());
-      auto& mine = counts[thread_index()];
+      parts.resize(thread_count());
+      std::vector<Part>& mine = parts[thread_index()];
+      size_t last = 0;  // consecutive particles mostly share an end
 #pragma omp for schedule(static)
       for (int64_t i = 0; i < n; ++i) {
-        auto it = std::find_if(mine.begin(), mine.end(), [&](const auto& e) { return e.first == t_end[i]; });
-        if (it == mine.end()) mine.push_back({t_end[i], 1});
-        else ++it->second;
+        const int64_t T = t_end[i];
+        if (last >= mine.size() || mine[last].T != T) {
+          last = 0;
+          while (last < mine.size() && mine[last].T != T) ++last;
+          if (last == mine.size()) mine.push_back({T, 0, false, {}});
+        }
+        Part& e = mine[last];
+        ++e.count;
+        if (e.dropped) continue;
+        if (16 * (int64_t)e.who.size() >= n) {
+          e.dropped = true;
+          std::vector<uint32_t>().swap(e.who);
+        } else {
+          e.who.push_back((uint32_t)i);
+        }
       }
     }
-    for (const auto& part : counts)
-      for (const auto& e : part) ticks_[e.first].count += e.second;
-    std::vector<int64_t> listed;
-    for (auto& e : ticks_) {
-      e.second.scan = 16 * e.second.count > n;
-      if (!e.second.scan) listed.push_back(e.first);
+    for (const auto& part : parts)
+      for (const Part& e : part) ticks_[e.T].count += e.count;
+    for (auto& [T, t] : ticks_) {
+      t.scan = 16 * t.count > n;  // (so is every tick a thread stopped listing)
+      if (t.scan) continue;
+      for (const auto& part : parts)  // in thread order: increasing
+        for (const Part& e : part)
+          if (e.T == T) t.who.insert(t.who.end(), e.who.begin(), e.who.end());
     }
-    if (listed.empty()) return;
-    const int64_t m = (int64_t)listed.size();
-    std::vector<std::vector<std::vector<uint32_t>>> found;  // per thread, per listed tick
-#pragma omp parallel if (n > PARALLEL_MIN)
-    {
-#pragma omp single
-      found.assign(thread_count(), std::vector<std::vector<uint32_t>>(m));
-      auto& mine = found[thread_index()];
-#pragma omp for schedule(static)
-      for (int64_t i = 0; i < n; ++i) {
-        const int64_t k = std::find(listed.begin(), listed.end(), t_end[i]) - listed.begin();
-        if (k < m) mine[k].push_back((uint32_t)i);
-      }
-    }
-    for (const auto& part : found)  // in thread order: increasing
-      for (int64_t k = 0; k < m; ++k) {
-        auto& who = ticks_[listed[k]].who;
-        who.insert(who.end(), part[k].begin(), part[k].end());
-      }
   }
   // The earliest tick a step ends at.
   int64_t next() const { return ticks_.begin()->first; }
