@@ -376,12 +376,15 @@ void Simulation::open_and_drift(const std::vector<int64_t>& t_start, const std::
   shortest = first;
   longest = last;
   speeds_.refresh(p_, cells_);  // the cells whose particles were kicked since (every cell at a step's first substep)
-  // The flags of the last substep's active particles (of every particle at a step's first) cleared.
-  if (openers) for (uint32_t i : p_.active_list) p_.active[i] = 0;
-  else std::fill(p_.active.begin(), p_.active.end(), 0);
-  if (ends.take(Tn, t_end, p_.active_list)) {
-    for (uint32_t i : p_.active_list) p_.active[i] = 1;
-  } else {  // many end now: a scan
+  std::vector<uint32_t> ending;
+  if (ends.take(Tn, t_end, ending)) {
+    // The flags of the last substep's active particles (of every particle at a step's first) cleared.
+    if (openers) for (uint32_t i : p_.active_list) p_.active[i] = 0;
+    else std::fill(p_.active.begin(), p_.active.end(), 0);
+    for (uint32_t i : ending) p_.active[i] = 1;
+    p_.active_list.swap(ending);
+  } else {  // many end now: a scan sets every flag
+    p_.active_list.clear();
     std::vector<ThreadVector<uint32_t>> active_parts;
 #pragma omp parallel if (n > PARALLEL_MIN)
     {
@@ -400,16 +403,17 @@ void Simulation::open_and_drift(const std::vector<int64_t>& t_start, const std::
   drift_.add(dt, cells_);
   if (!cfg_.lazy_drift) drift_.catch_up_all(p_, cells_);
   cells_.skin += std::sqrt(speeds_.v2max()) * dt;  // no particle moved further from its cell
+  auto too_far = [&](int64_t i, int a) { return !(std::fabs(p_.vel(i, a) * dt) <= 0.5 * cfg_.box[a]); };
   for (int k = 0; k < cfg_.dim; ++k) {
     if (speeds_.vabs_max(k) * dt <= 0.5 * cfg_.box[k]) continue;
     // |v dt| rounds as |v| dt does, so the bound finds every particle the test below does.
     const int64_t bad = first_where(n, [&](int64_t i) {
       for (int a = 0; a < cfg_.dim; ++a)
-        if (!(std::fabs(p_.vel(i, a) * dt) <= 0.5 * cfg_.box[a])) return true;
+        if (too_far(i, a)) return true;
       return false;
     });
     int axis = 0;
-    while (std::fabs(p_.vel(bad, axis) * dt) <= 0.5 * cfg_.box[axis]) ++axis;
+    while (!too_far(bad, axis)) ++axis;
     const double dx = p_.vel(bad, axis) * dt;
     fault(bad, std::string("moved ") + fmt(dx) + " along " + AXIS[axis] + " in one substep of " + fmt(dt) +
                    ", more than half the box (" + fmt(0.5 * cfg_.box[axis]) + "); the time step is too long");
@@ -470,9 +474,7 @@ StepStats Simulation::step(double dDelta) {
   }
   StepEnds ends;
   ends.start(t_end);
-  // The particles whose steps start at the next substep: every one at the first.
-  std::vector<uint32_t> opening;
-  bool all_open = true;
+  bool all_open = true;  // at the first substep every step starts; later, the last substep's active ones
   auto ticks_to_time = [&](int64_t ticks) { return sph::ticks_to_time(ticks, dDelta); };
   int64_t T = 0;
   while (T < Tend) {
@@ -480,8 +482,8 @@ StepStats Simulation::step(double dDelta) {
     const double delta = ticks_to_time(Tn - T);
     phase_ = "drift";
     int64_t shortest = Tend, longest = 0;  // of the particle steps begun now
-    open_and_drift(t_start, t_end, all_open ? nullptr : &opening, ends, Tn, delta, dDelta, damp_rate, shortest,
-                   longest);
+    open_and_drift(t_start, t_end, all_open ? nullptr : &p_.active_list, ends, Tn, delta, dDelta, damp_rate,
+                   shortest, longest);
     all_open = false;
     if (longest > 0) {
       st.dt_min = std::min(st.dt_min, ticks_to_time(shortest));
@@ -527,10 +529,7 @@ StepStats Simulation::step(double dDelta) {
       t_end[i] = Tn + len(rn);
     }
     for (int64_t k = 0; k < nactive; ++k) speeds_.touch(cells_, p_.active_list[k]);  // kicked
-    if (!base_end) {
-      opening = p_.active_list;
-      ends.add_all(p_.active_list, t_end);
-    }
+    if (!base_end) ends.add_all(p_.active_list, t_end);
     if (bad_ent < n)
       fault(bad_ent, std::string(cfg_.isentropic ? "entropy function A" : "internal energy u") + " = " +
                          fmt(p_.ent[bad_ent]) + " is not positive");

@@ -79,7 +79,8 @@ class Simulation {
   void rebuild_cells();
   void density_pass(const char* when, bool cells_current = false);
   void force_pass(const char* when);
-  // openers: the particles whose steps start now (null: all of them).
+  // openers: the particles whose steps start now (null: all of them); the last
+  // substep's active list, read before this one's replaces it.
   void open_and_drift(const std::vector<int64_t>& t_start, const std::vector<int64_t>& t_end,
                       const std::vector<uint32_t>* openers, StepEnds& ends, int64_t Tn, double dt,
                       double dDelta, double damp_rate, int64_t& shortest, int64_t& longest);
