@@ -233,7 +233,7 @@ def markdown(result: dict) -> str:
              f"- engine build(s) measured: {', '.join(builds)}"
              + (" — **the engine was rebuilt during the run: cases are not comparable**" if len(builds) > 1 else ""),
              f"- load average at start {m['load_average']}, at end {result['load_end']}",
-             f"- {result['repeats']} timed windows a case (the 1D tube 15) after 1 warm-up step; median "
+             f"- {result['repeats']} timed windows a case (the 1D tube 15 in a full run) after 1 warm-up step; median "
              "(spread = (max - min)/median)",
              "", "## Goals", "", "| goal | target | measured | met | reference |", "|---|---|---|---|---|"]
     for g in result["goals"]:
