@@ -29,6 +29,7 @@ pybind11_add_module(_engine
   cpp/density.cpp
   cpp/drift.cpp
   cpp/forces.cpp
+  cpp/force_blocks.cpp
   cpp/timestep.cpp
   cpp/simulation.cpp
   cpp/bindings.cpp)

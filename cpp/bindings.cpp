@@ -103,6 +103,7 @@ PYBIND11_MODULE(_engine, m) {
       .def_readwrite("threads", &Config::threads)
       .def_readwrite("simd", &Config::simd)
       .def_readwrite("lazy_drift", &Config::lazy_drift)
+      .def_readwrite("symmetric_forces", &Config::symmetric_forces)
       .def_readwrite("cell_skin", &Config::cell_skin);
 
   py::class_<Simulation>(m, "Simulation")
@@ -136,6 +137,8 @@ PYBIND11_MODULE(_engine, m) {
       .def_property_readonly("n", [](Simulation& s) { return s.particles().size(); })
       .def_readonly("density_interactions", &Simulation::density_interactions)
       .def_readonly("force_interactions", &Simulation::force_interactions)
+      .def_readonly("symmetric_force_passes", &Simulation::symmetric_force_passes)
+      .def_readonly("symmetric_tail_particles", &Simulation::symmetric_tail_particles)
       .def_readonly("particle_updates", &Simulation::particle_updates)
 #define VEC3(name) .def_property_readonly(#name, [](py::object self) { \
         Simulation& s = self.cast<Simulation&>(); auto& a = s.particles().name; \

@@ -75,6 +75,7 @@ struct Config {
   int threads = 0;             // 0: OpenMP default
   bool simd = true;            // vector kernels where the CPU has them (false: the scalar loops, for tests)
   bool lazy_drift = true;      // drift only the cells a substep reads (false: every particle, for tests)
+  bool symmetric_forces = true;  // every particle active: each pair once, for both (false: each its own, for tests)
   double cell_skin = 0.25;     // drift allowed before a substep rebuilds its cells, in cell widths (0: every substep)
 };
 

@@ -31,6 +31,17 @@ ForceRecord record_of(const Particles& p, const Kernel& K, int64_t i) {
   return r;
 }
 
+// Particle i's results from its sums over every pair.
+void store_force(Particles& p, const Config& cfg, const IdealGas& eos, int64_t i, double H, double ax, double ay,
+                 double az, double du, double max_signal) {
+  p.acc(i, 0) = ax; p.acc(i, 1) = ay; p.acc(i, 2) = az;
+  p.dent[i] = eos.dent_from_du_f(du, p.rho_gm1[i]);
+  const double half = 0.5 * H;  // pkdgrav3 uses fBall/2 in both criteria
+  p.dt_courant[i] = max_signal > 0 ? cfg.eta_courant * half / max_signal : std::numeric_limits<double>::infinity();
+  const double amag = std::sqrt(ax * ax + ay * ay + az * az);
+  p.dt_accel[i] = amag > 0 ? cfg.eta_accel * std::sqrt(half / amag) : std::numeric_limits<double>::infinity();
+}
+
 template <int KT>
 ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg, const IdealGas& eos,
                        ForceScratch& scratch) {
@@ -41,7 +52,7 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
   int64_t interactions = 0, updates = 0;
   const bool simd = cfg.simd;
 #ifndef SPH_PAIRS_AVX512
-  const PairSumsFn<KT> pair_sums = pair_sums_for<KT>(s);
+  const PairSumsFn<KT> pair_sums = pair_sums_for<KT, false>(s);
 #endif
 #pragma omp parallel reduction(+ : interactions, updates) if (nactive > PARALLEL_MIN)
   {
@@ -74,7 +85,7 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
       nb_rung = max8(lanes.rung);
 #else
       LanePairSums lanes(max_signal);
-      pair_sums(a, rec, nbrs.data(), (int64_t)nbrs.size(), p.rung.data(), cfg.box, s, lanes);
+      pair_sums(a, rec, nbrs.data(), (int64_t)nbrs.size(), p.rung.data(), cfg.box, s, lanes, OtherSide{});
       ax = LanePairSums::sum(lanes.ax);
       ay = LanePairSums::sum(lanes.ay);
       az = LanePairSums::sum(lanes.az);
@@ -104,13 +115,7 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
         if (j != i) pair(j);
       for (int64_t k = s0; k < s1; ++k) pair(nb.scatter[k]);
     }
-    p.acc(i, 0) = ax; p.acc(i, 1) = ay; p.acc(i, 2) = az;
-    p.dent[i] = eos.dent_from_du_f(du, p.rho_gm1[i]);
-    const double half = 0.5 * a.H;  // pkdgrav3 uses fBall/2 in both criteria
-    p.dt_courant[i] = max_signal > 0 ? cfg.eta_courant * half / max_signal
-                                     : std::numeric_limits<double>::infinity();
-    const double amag = std::sqrt(ax * ax + ay * ay + az * az);
-    p.dt_accel[i] = amag > 0 ? cfg.eta_accel * std::sqrt(half / amag) : std::numeric_limits<double>::infinity();
+    store_force(p, cfg, eos, i, a.H, ax, ay, az, du, max_signal);
     max_nb_rung[i] = nb_rung;
     interactions += count;
     ++updates;
@@ -187,6 +192,107 @@ int64_t scan_list(const Particles& p, uint32_t j, const NeighbourLists::Span lis
   return m;
 }
 
+
+// The pairs of i's gather list that i handles in the symmetric pass, into out
+// (room for 4 past the last): j with H_j < H_i, or H_j = H_i and j > i. A pair
+// interacts when r < max(H_i, H_j), so it is in the list of the particle with the
+// larger support (in both when they are equal): each pair is handled once, by
+// list membership alone, with no distance compared again.
+int64_t handled_pairs(const NeighbourLists::Span list, uint32_t i, const double* fball, uint32_t* out) {
+  const double Hi = fball[i];
+  const int64_t n = (int64_t)list.size();
+  int64_t m = 0, c = 0;
+#ifdef __AVX2__
+  // Indices as signed 32-bit gather offsets and compares: the caller keeps them below 2^31.
+  const __m256d vHi = _mm256_set1_pd(Hi);
+  const __m128i vi = _mm_set1_epi32((int32_t)i);
+  for (; c + 4 <= n; c += 4) {
+    const __m128i idx = _mm_loadu_si128((const __m128i*)(list.b + c));
+    const __m256d Hj = _mm256_i32gather_pd(fball, idx, 8);
+    const int after = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(idx, vi)));
+    const int mask = _mm256_movemask_pd(_mm256_cmp_pd(Hj, vHi, _CMP_LT_OQ)) |
+                     (_mm256_movemask_pd(_mm256_cmp_pd(Hj, vHi, _CMP_EQ_OQ)) & after);
+    Compress4(mask).store(out + m, idx);
+    m += __builtin_popcount(mask);
+  }
+#endif
+  for (; c < n; ++c) {
+    const uint32_t j = list.b[c];
+    out[m] = j;
+    m += (fball[j] < Hi) | ((fball[j] == Hi) & (j > i));
+  }
+  return m;
+}
+
+// Every particle active: each pair once (handled_pairs), its terms added to both
+// particles, block by block in the colours of scratch.blocks (force_blocks.hpp).
+// Half the pair evaluations of force_loop, and no scatter lists.
+template <int KT>
+ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const CellList& cells, const Config& cfg,
+                                 const IdealGas& eos, ForceScratch& scratch) {
+  const int64_t n = p.size();
+  const PairSettings s{cfg.alpha, cfg.beta, cfg.conductivity, cfg.balsara, cfg.isentropic, cfg.pkdgrav_steps};
+  const PairSumsFn<KT> pair_sums = pair_sums_for<KT, true>(s);
+  const ForceBlocks& fb = scratch.blocks;
+  const ForceRecord* rec = scratch.records.data();
+  scratch.acc4.resize(4 * n);
+  scratch.signal.resize(n);
+  const OtherSide other{scratch.acc4.data(), scratch.signal.data(), scratch.max_nb_rung.data(), 0};
+  const double self = 1.0 + 0.6 * cfg.alpha;
+  int64_t interactions = 0, large = 0;
+#pragma omp parallel reduction(+ : interactions) if (n > PARALLEL_MIN)
+  {
+    std::vector<uint32_t> nbrs;
+    auto handle = [&](uint32_t i) {
+      const ForceRecord& a = rec[i];
+      const NeighbourLists::Span own = nb.gather(i);
+      if (nbrs.size() < own.size() + 8) nbrs.resize(2 * (own.size() + 8));  // never shrunk: no refills
+      int64_t m = handled_pairs(own, i, p.fball.data(), nbrs.data());
+      while (m % 8) nbrs[m++] = i;  // r = 0 lanes: nothing on either side
+      LanePairSums lanes(self * a.c);
+      OtherSide o = other;
+      o.rung_i = p.rung[i];
+      pair_sums(a, rec, nbrs.data(), m, p.rung.data(), cfg.box, s, lanes, o);
+      double* acc = other.acc4 + 4 * (int64_t)i;
+      acc[0] += LanePairSums::sum(lanes.ax);
+      acc[1] += LanePairSums::sum(lanes.ay);
+      acc[2] += LanePairSums::sum(lanes.az);
+      acc[3] += LanePairSums::sum(lanes.du);
+      other.signal[i] = std::max(other.signal[i], LanePairSums::max(lanes.signal));
+      other.rung[i] = std::max(other.rung[i], LanePairSums::max(lanes.rung));
+      interactions += 2 * lanes.count;  // as many as the two particles' own loops
+    };
+#pragma omp for schedule(static)
+    for (int64_t i = 0; i < n; ++i) {
+      for (int k = 0; k < 4; ++k) other.acc4[4 * i + k] = 0.0;
+      other.signal[i] = self * rec[i].c;
+      other.rung[i] = 0;
+    }
+    for (int colour = 0; colour < fb.colours(); ++colour) {
+#pragma omp for schedule(dynamic, 1)
+      for (int64_t b = fb.colour_start[colour]; b < fb.colour_start[colour + 1]; ++b)
+        for (int64_t t = fb.block_start[b]; t < fb.block_start[b + 1]; ++t) {
+          const int64_t c = fb.cells[t];
+          for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
+            const uint32_t i = (uint32_t)cells.index[q];
+            if (p.fball[i] <= fb.H_split) handle(i);
+          }
+        }
+    }
+#pragma omp single
+    for (int64_t i = 0; i < n; ++i)
+      if (p.fball[i] > fb.H_split) {
+        handle((uint32_t)i);
+        ++large;
+      }
+#pragma omp for schedule(static)
+    for (int64_t i = 0; i < n; ++i) {
+      const double* acc = other.acc4 + 4 * i;
+      store_force(p, cfg, eos, i, rec[i].H, acc[0], acc[1], acc[2], acc[3], other.signal[i]);
+    }
+  }
+  return {interactions, n, large};
+}
 }  // namespace
 
 void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, ForceScratch& scratch) {
@@ -232,10 +338,36 @@ void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, Fo
   }
 }
 
-ForceResult compute_forces(Particles& p, NeighbourLists& nb, const Kernel& K, const Config& cfg,
+namespace {
+
+// Whether this pass can take the symmetric loop: every particle active, the
+// vector loops on, and blocks for the grid with few supports too large for them.
+// Decided by the particles alone, never by the thread count.
+bool plan_symmetric(const Particles& p, const CellList& cells, const Config& cfg, ForceScratch& scratch) {
+  const int64_t n = p.size();
+  if (!cfg.symmetric_forces || !cfg.simd || n >= (int64_t(1) << 31) || (int64_t)p.active_list.size() != n ||
+      (int64_t)p.density_list.size() != n)
+    return false;
+  const double* fball = p.fball.data();
+  double H_max = 0.0;
+#pragma omp parallel for reduction(max : H_max) schedule(static) if (n > PARALLEL_MIN)
+  for (int64_t i = 0; i < n; ++i) H_max = std::max(H_max, fball[i]);
+  ForceBlocks& fb = scratch.blocks;
+  fb.plan(cells, H_max);
+  if (!fb.usable) return false;
+  int64_t large = 0;
+#pragma omp parallel for reduction(+ : large) schedule(static) if (n > PARALLEL_MIN)
+  for (int64_t i = 0; i < n; ++i) large += fball[i] > fb.H_split;
+  return large * 16 <= n;  // the rest run on one thread
+}
+
+}  // namespace
+
+ForceResult compute_forces(Particles& p, NeighbourLists& nb, const CellList& cells, const Kernel& K, const Config& cfg,
                            const IdealGas& eos, ForceScratch& scratch) {
   const int64_t n = p.size();
-  build_scatter(p, nb, cfg, scratch);
+  const bool symmetric = plan_symmetric(p, cells, cfg, scratch);
+  if (!symmetric) build_scatter(p, nb, cfg, scratch);
   scratch.records.resize(n);
   scratch.max_nb_rung.resize(n);  // set for the active particles
   ForceRecord* rec = scratch.records.data();
@@ -247,6 +379,12 @@ ForceResult compute_forces(Particles& p, NeighbourLists& nb, const Kernel& K, co
   // in an engine restored from a checkpoint).
   for (const auto& u : nb.unmarked)
     for (uint32_t j : u) rec[j] = record_of(p, K, j);
+  if (symmetric) switch (K.type) {
+      case CUBIC_SPLINE: return force_loop_symmetric<CUBIC_SPLINE>(p, nb, cells, cfg, eos, scratch);
+      case WENDLAND_C2: return force_loop_symmetric<WENDLAND_C2>(p, nb, cells, cfg, eos, scratch);
+      case WENDLAND_C4: return force_loop_symmetric<WENDLAND_C4>(p, nb, cells, cfg, eos, scratch);
+      default: return force_loop_symmetric<WENDLAND_C6>(p, nb, cells, cfg, eos, scratch);
+    }
   switch (K.type) {  // the kernel type a constant in the pair loop
     case CUBIC_SPLINE: return force_loop<CUBIC_SPLINE>(p, nb, cfg, eos, scratch);
     case WENDLAND_C2: return force_loop<WENDLAND_C2>(p, nb, cfg, eos, scratch);

@@ -1,6 +1,8 @@
 // Accelerations, d(ent)/dt and the per-particle time-step estimates for the
-// active particles, over every neighbour with r < max(H_i, H_j): the density
-// pass's gather lists plus their transpose (scatter).
+// active particles, over every neighbour with r < max(H_i, H_j): each particle
+// its own pairs, from the density pass's gather lists plus their transpose
+// (scatter); or, when every particle is active, each pair once for both
+// particles, in coloured blocks of cells (force_blocks.hpp).
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -8,6 +10,7 @@
 #include "cells.hpp"
 #include "config.hpp"
 #include "eos.hpp"
+#include "force_blocks.hpp"
 #include "kernels.hpp"
 #include "particles.hpp"
 #include "sph_iact.hpp"
@@ -17,6 +20,7 @@ namespace sph {
 struct ForceResult {
   int64_t interactions = 0;  // neighbour pairs evaluated
   int64_t updates = 0;       // active particles whose force was computed
+  int64_t tail = -1;         // the symmetric pass: particles it handled on one thread (-1: not symmetric)
 };
 
 // Buffers a force pass reuses: records of the particles it reads, and the
@@ -27,6 +31,10 @@ struct ForceScratch {
   std::vector<std::vector<std::pair<uint32_t, uint32_t>>> found;  // per thread: scatter pairs (i, j), then (slot of i, j)
   std::vector<std::vector<int64_t>> offset;  // per thread: its pairs per slot, then where they go
   std::vector<int64_t> part;                 // pairs per thread's range of slots
+  // The symmetric pass (every particle active): its blocks, and each particle's
+  // sums as the pairs come (a_x, a_y, a_z, du/dt; the signal maximum).
+  ForceBlocks blocks;
+  std::vector<double> acc4, signal;
 };
 
 // Builds nb.scatter for the active particles from the gather lists.
@@ -34,8 +42,9 @@ void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, Fo
 
 // Fills acc, dent, dt_courant, dt_accel of active particles and scratch.max_nb_rung
 // (reads only particles with needs_density set, the active ones and their neighbours,
-// and those of nb.unmarked: the records of no others are current).
-ForceResult compute_forces(Particles& p, NeighbourLists& nb, const Kernel& K, const Config& cfg,
+// and those of nb.unmarked: the records of no others are current). `cells` lists
+// the particles at their positions now (the symmetric pass walks its blocks).
+ForceResult compute_forces(Particles& p, NeighbourLists& nb, const CellList& cells, const Kernel& K, const Config& cfg,
                            const IdealGas& eos, ForceScratch& scratch);
 
 }  // namespace sph

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #ifdef __AVX2__
 #include <immintrin.h>
 #endif
@@ -46,11 +47,22 @@ inline int pair_flags(const PairSettings& s) {
          (s.conductivity > 0 ? PAIR_CONDUCTIVITY : 0) | (s.own_signal ? PAIR_OWN_SIGNAL : 0);
 }
 
+// What a symmetric pass adds to the other particle j of each pair, per particle:
+// acc4[4 j + 0..3] = a_x, a_y, a_z, du/dt; signal[j] and rung[j] are maxima.
+struct OtherSide {
+  double* acc4;
+  double* signal;
+  int32_t* rung;
+  int32_t rung_i;  // the rung of the particle whose pairs these are
+};
+
 // Particle a with its neighbours j[0..n) (n a multiple of 8), eight at a time.
 // Lanes with r = 0 (a itself, padding, coincident particles) add nothing.
-template <int KT, int F>
+// BOTH: also add each pair's terms for j to `other` (a symmetric pass), in lane
+// order; j's terms are those j's own loop would give, bit for bit.
+template <int KT, int F, bool BOTH>
 void pair_sums_lanes(const ForceRecord& a, const ForceRecord* rec, const uint32_t* j, int64_t n, const int32_t* rung,
-                     const double* box, const PairSettings& s, LanePairSums& out) {
+                     const double* box, const PairSettings& s, LanePairSums& out, const OtherSide& other) {
   constexpr int N = LanePairSums::N;
   const double L0 = box[0], L1 = box[1], L2 = box[2];
   const double alpha = s.alpha, beta = s.beta, conductivity = s.conductivity;
@@ -66,11 +78,15 @@ void pair_sums_lanes(const ForceRecord& a, const ForceRecord* rec, const uint32_
   // vectors (GCC does not gather from the 16-double records for AVX2).
   const double xi = a.x[0], yi = a.x[1], zi = a.x[2], vxi = a.v[0], vyi = a.v[1], vzi = a.v[2];
   const double Hi = a.H, iHi = a.iH, gradCi = a.gradC, Ai = a.A, ci = a.c, rhoi = a.rho;
-  const double balsarai = a.balsara, Pi = a.P, ui = a.u;
+  const double balsarai = a.balsara, Pi = a.P, ui = a.u, mi = a.m;
+  const int32_t rung_i = other.rung_i;
   enum { X, Y, Z, VX, VY, VZ, M, RHO, H, IH, GRADC, A, C, U, P, BALSARA, FIELDS };
   constexpr int CHUNK = 64;
   alignas(32) double f[FIELDS][CHUNK];
   alignas(32) int32_t rj[CHUNK];
+  // j's terms (BOTH); where no pair, 0 and -inf (signal), -1 (rung): no change.
+  alignas(32) double ox[N], oy[N], oz[N], odu[N], osig[N];
+  alignas(32) int32_t orung[N];
   int64_t count = 0;
   for (int64_t b0 = 0; b0 < n; b0 += CHUNK) {
     const int m = (int)std::min<int64_t>(CHUNK, n - b0);
@@ -94,6 +110,13 @@ void pair_sums_lanes(const ForceRecord& a, const ForceRecord* rec, const uint32_
         _mm256_store_pd(&f[q + 3][c], _mm256_permute2f128_pd(ab1, eg1, 0x31));
       }
       for (int l = 0; l < 4; ++l) rj[c + l] = rung[j[b0 + c + l]];
+      if constexpr (BOTH)  // j's sums, read and written after the lane loop: fetched meanwhile
+        for (int l = 0; l < 4; ++l) {
+          const uint32_t jl = j[b0 + c + l];
+          _mm_prefetch((const char*)(other.acc4 + 4 * (int64_t)jl), _MM_HINT_T0);
+          _mm_prefetch((const char*)(other.signal + jl), _MM_HINT_T0);
+          _mm_prefetch((const char*)(other.rung + jl), _MM_HINT_T0);
+        }
     }
 #else
     for (int c = 0; c < m; ++c) {
@@ -128,16 +151,18 @@ void pair_sums_lanes(const ForceRecord& a, const ForceRecord* rec, const uint32_
         const double rhobar = 0.5 * (rhoi + f[RHO][c]);
         double visc = (-alpha * cbar * mu + beta * mu * mu) / rhobar;
         if constexpr ((F & PAIR_BALSARA) != 0) visc = visc * (0.5 * (balsarai + f[BALSARA][c]));
-        const double coef = (0.0 - f[M][c]) * (Ai * gi + f[A][c] * gj + visc * gbar);
+        const double bracket = Ai * gi + f[A][c] * gj + visc * gbar;  // the same from j's side
+        const double coef = (0.0 - f[M][c]) * bracket;
         ax[l] = pair ? ax[l] + coef * dx : ax[l];
         ay[l] = pair ? ay[l] + coef * dy : ay[l];
         az[l] = pair ? az[l] + coef * dz : az[l];
         // Energy: viscous heating, P dV when not isentropic, conductivity.
         double du = 0.5 * f[M][c] * visc * vdotr * gbar;
         if constexpr ((F & PAIR_ISENTROPIC) == 0) du = du + f[M][c] * Ai * vdotr * gi;
+        double vsig = 0.0;
         if constexpr ((F & PAIR_CONDUCTIVITY) != 0) {
           const double dP = Pi - f[P][c];
-          const double vsig = std::sqrt(std::max(dP, 0.0 - dP) / rhobar);
+          vsig = std::sqrt(std::max(dP, 0.0 - dP) / rhobar);
           const double du_u = (ui - f[U][c]) / rhobar;
           du = du + f[M][c] * conductivity * vsig * du_u * (gbar * r);
         }
@@ -147,6 +172,32 @@ void pair_sums_lanes(const ForceRecord& a, const ForceRecord* rec, const uint32_
         sig[l] = pair ? std::max(sig[l], signal) : sig[l];
         rg[l] = pair ? std::max(rg[l], rj[c]) : rg[l];
         count += pair;
+        if constexpr (BOTH) {
+          // As j's own loop has it: d and v_i - v_j change sign (d . v_ij does not),
+          // and every symmetric factor is the same sum with its terms swapped.
+          const double coefj = (0.0 - mi) * bracket;
+          ox[l] = pair ? coefj * dx : 0.0;  // j adds coefj * (-d): subtracted below
+          oy[l] = pair ? coefj * dy : 0.0;
+          oz[l] = pair ? coefj * dz : 0.0;
+          double duj = 0.5 * mi * visc * vdotr * gbar;
+          if constexpr ((F & PAIR_ISENTROPIC) == 0) duj = duj + mi * f[A][c] * vdotr * gj;
+          if constexpr ((F & PAIR_CONDUCTIVITY) != 0)
+            duj = duj + mi * conductivity * vsig * ((f[U][c] - ui) / rhobar) * (gbar * r);
+          odu[l] = pair ? duj : 0.0;
+          const double csigj = (F & PAIR_OWN_SIGNAL) != 0 ? f[C][c] : std::max(ci, f[C][c]);
+          const double sigj = (1.0 + 0.6 * alpha) * csigj - 0.6 * beta * mu;
+          osig[l] = pair ? sigj : -std::numeric_limits<double>::infinity();
+          orung[l] = pair ? rung_i : -1;
+        }
+      }
+      if constexpr (BOTH) {
+        for (int l = 0; l < N; ++l) {
+          const uint32_t jl = j[b0 + c0 + l];
+          double* o = other.acc4 + 4 * (int64_t)jl;
+          o[0] -= ox[l]; o[1] -= oy[l]; o[2] -= oz[l]; o[3] += odu[l];
+          other.signal[jl] = std::max(other.signal[jl], osig[l]);
+          other.rung[jl] = std::max(other.rung[jl], orung[l]);
+        }
       }
     }
   }
@@ -159,16 +210,18 @@ void pair_sums_lanes(const ForceRecord& a, const ForceRecord* rec, const uint32_
 
 template <int KT>
 using PairSumsFn = void (*)(const ForceRecord&, const ForceRecord*, const uint32_t*, int64_t, const int32_t*,
-                            const double*, const PairSettings&, LanePairSums&);
+                            const double*, const PairSettings&, LanePairSums&, const OtherSide&);
 
-// The loop for these settings, chosen once per force pass.
-template <int KT>
+// The loop for these settings (BOTH: the symmetric pass's), chosen once per force pass.
+template <int KT, bool BOTH>
 PairSumsFn<KT> pair_sums_for(const PairSettings& s) {
   static constexpr PairSumsFn<KT> table[16] = {
-      pair_sums_lanes<KT, 0>,  pair_sums_lanes<KT, 1>,  pair_sums_lanes<KT, 2>,  pair_sums_lanes<KT, 3>,
-      pair_sums_lanes<KT, 4>,  pair_sums_lanes<KT, 5>,  pair_sums_lanes<KT, 6>,  pair_sums_lanes<KT, 7>,
-      pair_sums_lanes<KT, 8>,  pair_sums_lanes<KT, 9>,  pair_sums_lanes<KT, 10>, pair_sums_lanes<KT, 11>,
-      pair_sums_lanes<KT, 12>, pair_sums_lanes<KT, 13>, pair_sums_lanes<KT, 14>, pair_sums_lanes<KT, 15>};
+      pair_sums_lanes<KT, 0, BOTH>,  pair_sums_lanes<KT, 1, BOTH>,  pair_sums_lanes<KT, 2, BOTH>,
+      pair_sums_lanes<KT, 3, BOTH>,  pair_sums_lanes<KT, 4, BOTH>,  pair_sums_lanes<KT, 5, BOTH>,
+      pair_sums_lanes<KT, 6, BOTH>,  pair_sums_lanes<KT, 7, BOTH>,  pair_sums_lanes<KT, 8, BOTH>,
+      pair_sums_lanes<KT, 9, BOTH>,  pair_sums_lanes<KT, 10, BOTH>, pair_sums_lanes<KT, 11, BOTH>,
+      pair_sums_lanes<KT, 12, BOTH>, pair_sums_lanes<KT, 13, BOTH>, pair_sums_lanes<KT, 14, BOTH>,
+      pair_sums_lanes<KT, 15, BOTH>};
   return table[pair_flags(s)];
 }
 

@@ -79,6 +79,7 @@ struct NeighbourLists {
   // Empty the arenas (and unmarked) for a density pass of `threads` threads (capacity kept).
   void start_lists(int threads);
   // scatter of the k-th active particle: scatter[scatter_start[k] .. scatter_start[k + 1]);
+  // built by the force pass that sums each particle's own pairs, not by the symmetric one;
   // scatter_slot[i] = k for active i (other entries are stale).
   std::vector<int64_t> scatter_start;
   std::vector<int64_t> scatter_slot;

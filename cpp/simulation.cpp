@@ -324,9 +324,13 @@ void Simulation::force_pass(const char* when) {
   ForceResult res;
   {
     PhaseTimer timer(phase_seconds_[PHASE_FORCES]);
-    res = sph::compute_forces(p_, nb_, kernel_, cfg_, eos_, force_scratch_);
+    res = sph::compute_forces(p_, nb_, cells_, kernel_, cfg_, eos_, force_scratch_);
   }
   force_interactions += res.interactions;
+  if (res.tail >= 0) {
+    ++symmetric_force_passes;
+    symmetric_tail_particles += res.tail;
+  }
   particle_updates += res.updates;
   const std::vector<uint32_t>& list = p_.active_list;
   const int64_t q = first_where((int64_t)list.size(), [&](int64_t q) {
@@ -535,8 +539,9 @@ StepStats Simulation::step(double dDelta) {
                          fmt(p_.ent[bad_ent]) + " is not positive");
     // Wake-up (Saitoh & Makino 2009): an inactive neighbour more than two rungs
     // above an active particle has its step cut short to end on the limiter's
-    // grid, its opening kick corrected to the shorter step.
-    if (cfg_.rung_limiter && !base_end) {
+    // grid, its opening kick corrected to the shorter step. (With every particle
+    // active there is none to wake, and the symmetric force pass builds no scatter.)
+    if (cfg_.rung_limiter && !base_end && nactive < n) {
       for (int64_t k = 0; k < nactive; ++k) {
         const int64_t i = p_.active_list[k];
         const int floor_rung = (int)p_.rung[i] - 2;

@@ -74,6 +74,8 @@ class Simulation {
   double time() const { return time_; }
   int64_t steps_done() const { return steps_; }
   int64_t density_interactions = 0, force_interactions = 0, particle_updates = 0;
+  // Force passes that took the symmetric loop, and the particles their serial tails handled.
+  int64_t symmetric_force_passes = 0, symmetric_tail_particles = 0;
 
  private:
   void rebuild_cells();

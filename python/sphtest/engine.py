@@ -45,6 +45,7 @@ class EngineConfig:
     threads: int = 0                   # --threads (0: OMP_NUM_THREADS or all cores)
     simd: bool = True                  # vector kernels where the CPU has them (False: the scalar loops)
     lazy_drift: bool = True            # drift only the cells a substep reads (False: every particle)
+    symmetric_forces: bool = True      # all active: each pair once, for both (False: each particle its own)
     cell_skin: float = 0.25            # drift before a substep rebuilds its cells, in cell widths (0: always)
 
     @classmethod
