@@ -235,9 +235,9 @@ ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const C
   const PairSumsFn<KT> pair_sums = pair_sums_for<KT, true>(s);
   const ForceBlocks& fb = scratch.blocks;
   const ForceRecord* rec = scratch.records.data();
-  scratch.acc4.resize(4 * n);
-  scratch.signal.resize(n);
-  const OtherSide other{scratch.acc4.data(), scratch.signal.data(), scratch.max_nb_rung.data(), 0};
+  scratch.totals.resize(n);
+  PairTotals* totals = scratch.totals.data();
+  const OtherSide other{totals, 0};
   const double self = 1.0 + 0.6 * cfg.alpha;
   int64_t interactions = 0, large = 0;
 #pragma omp parallel reduction(+ : interactions) if (n > PARALLEL_MIN)
@@ -253,20 +253,21 @@ ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const C
       OtherSide o = other;
       o.rung_i = p.rung[i];
       pair_sums(a, rec, nbrs.data(), m, p.rung.data(), cfg.box, s, lanes, o);
-      double* acc = other.acc4 + 4 * (int64_t)i;
-      acc[0] += LanePairSums::sum(lanes.ax);
-      acc[1] += LanePairSums::sum(lanes.ay);
-      acc[2] += LanePairSums::sum(lanes.az);
-      acc[3] += LanePairSums::sum(lanes.du);
-      other.signal[i] = std::max(other.signal[i], LanePairSums::max(lanes.signal));
-      other.rung[i] = std::max(other.rung[i], LanePairSums::max(lanes.rung));
+      PairTotals& t = totals[i];
+      t.a[0] += LanePairSums::sum(lanes.ax);
+      t.a[1] += LanePairSums::sum(lanes.ay);
+      t.a[2] += LanePairSums::sum(lanes.az);
+      t.du += LanePairSums::sum(lanes.du);
+      t.signal = std::max(t.signal, LanePairSums::max(lanes.signal));
+      t.rung = std::max(t.rung, LanePairSums::max(lanes.rung));
       interactions += 2 * lanes.count;  // as many as the two particles' own loops
     };
 #pragma omp for schedule(static)
     for (int64_t i = 0; i < n; ++i) {
-      for (int k = 0; k < 4; ++k) other.acc4[4 * i + k] = 0.0;
-      other.signal[i] = self * rec[i].c;
-      other.rung[i] = 0;
+      PairTotals& t = totals[i];
+      t.a[0] = t.a[1] = t.a[2] = t.du = 0.0;
+      t.signal = self * rec[i].c;
+      t.rung = 0;
     }
     for (int colour = 0; colour < fb.colours(); ++colour) {
 #pragma omp for schedule(dynamic, 1)
@@ -287,8 +288,9 @@ ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const C
       }
 #pragma omp for schedule(static)
     for (int64_t i = 0; i < n; ++i) {
-      const double* acc = other.acc4 + 4 * i;
-      store_force(p, cfg, eos, i, rec[i].H, acc[0], acc[1], acc[2], acc[3], other.signal[i]);
+      const PairTotals& t = totals[i];
+      store_force(p, cfg, eos, i, rec[i].H, t.a[0], t.a[1], t.a[2], t.du, t.signal);
+      scratch.max_nb_rung[i] = t.rung;
     }
   }
   return {interactions, n, large};

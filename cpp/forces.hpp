@@ -32,9 +32,9 @@ struct ForceScratch {
   std::vector<std::vector<int64_t>> offset;  // per thread: its pairs per slot, then where they go
   std::vector<int64_t> part;                 // pairs per thread's range of slots
   // The symmetric pass (every particle active): its blocks, and each particle's
-  // sums as the pairs come (a_x, a_y, a_z, du/dt; the signal maximum).
+  // totals as the pairs come.
   ForceBlocks blocks;
-  std::vector<double> acc4, signal;
+  std::vector<PairTotals> totals;
 };
 
 // Builds nb.scatter for the active particles from the gather lists.

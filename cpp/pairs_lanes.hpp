@@ -47,12 +47,9 @@ inline int pair_flags(const PairSettings& s) {
          (s.conductivity > 0 ? PAIR_CONDUCTIVITY : 0) | (s.own_signal ? PAIR_OWN_SIGNAL : 0);
 }
 
-// What a symmetric pass adds to the other particle j of each pair, per particle:
-// acc4[4 j + 0..3] = a_x, a_y, a_z, du/dt; signal[j] and rung[j] are maxima.
+// Where a symmetric pass adds each pair's terms for its other particle j.
 struct OtherSide {
-  double* acc4;
-  double* signal;
-  int32_t* rung;
+  PairTotals* totals;
   int32_t rung_i;  // the rung of the particle whose pairs these are
 };
 
@@ -111,12 +108,7 @@ void pair_sums_lanes(const ForceRecord& a, const ForceRecord* rec, const uint32_
       }
       for (int l = 0; l < 4; ++l) rj[c + l] = rung[j[b0 + c + l]];
       if constexpr (BOTH)  // j's sums, read and written after the lane loop: fetched meanwhile
-        for (int l = 0; l < 4; ++l) {
-          const uint32_t jl = j[b0 + c + l];
-          _mm_prefetch((const char*)(other.acc4 + 4 * (int64_t)jl), _MM_HINT_T0);
-          _mm_prefetch((const char*)(other.signal + jl), _MM_HINT_T0);
-          _mm_prefetch((const char*)(other.rung + jl), _MM_HINT_T0);
-        }
+        for (int l = 0; l < 4; ++l) _mm_prefetch((const char*)(other.totals + j[b0 + c + l]), _MM_HINT_T0);
     }
 #else
     for (int c = 0; c < m; ++c) {
@@ -192,11 +184,10 @@ void pair_sums_lanes(const ForceRecord& a, const ForceRecord* rec, const uint32_
       }
       if constexpr (BOTH) {
         for (int l = 0; l < N; ++l) {
-          const uint32_t jl = j[b0 + c0 + l];
-          double* o = other.acc4 + 4 * (int64_t)jl;
-          o[0] -= ox[l]; o[1] -= oy[l]; o[2] -= oz[l]; o[3] += odu[l];
-          other.signal[jl] = std::max(other.signal[jl], osig[l]);
-          other.rung[jl] = std::max(other.rung[jl], orung[l]);
+          PairTotals& o = other.totals[j[b0 + c0 + l]];
+          o.a[0] -= ox[l]; o.a[1] -= oy[l]; o.a[2] -= oz[l]; o.du += odu[l];
+          o.signal = std::max(o.signal, osig[l]);
+          o.rung = std::max(o.rung, orung[l]);
         }
       }
     }

@@ -3,6 +3,7 @@
 // physics of an i-j interaction calls this.
 #pragma once
 #include <cmath>
+#include <cstdint>
 
 #include "kernels.hpp"
 
@@ -22,6 +23,14 @@ struct PairSettings {
   double alpha, beta, conductivity;
   bool balsara, isentropic;
   bool own_signal;  // pkdgrav3's Courant signal: the particle's own sound speed only
+};
+
+// A particle's totals over its pairs as a symmetric pass adds them up, in one
+// cache line: each pair touches its other particle's line once.
+struct alignas(64) PairTotals {
+  double a[3], du;  // acceleration, du/dt
+  double signal;    // the largest pair signal (Courant)
+  int32_t rung;     // the largest neighbour rung (limiter)
 };
 
 struct PairResult {
