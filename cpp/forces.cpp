@@ -282,7 +282,7 @@ ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const C
     }
 #pragma omp single
     for (int64_t i = 0; i < n; ++i)
-      if (p.fball[i] > fb.H_split) {
+      if (!(p.fball[i] <= fb.H_split)) {  // (a NaN support too: no particle is skipped)
         handle((uint32_t)i);
         ++large;
       }
@@ -359,7 +359,7 @@ bool plan_symmetric(const Particles& p, const CellList& cells, const Config& cfg
   if (!fb.usable) return false;
   int64_t large = 0;
 #pragma omp parallel for reduction(+ : large) schedule(static) if (n > PARALLEL_MIN)
-  for (int64_t i = 0; i < n; ++i) large += fball[i] > fb.H_split;
+  for (int64_t i = 0; i < n; ++i) large += !(fball[i] <= fb.H_split);
   return large * 16 <= n;  // the rest run on one thread
 }
 
