@@ -39,6 +39,26 @@ def test_symmetric_pass_equals_all_pairs_reference(kernel, isentropic, balsara, 
     assert_matches(eng, cfg)
 
 
+@pytest.mark.parametrize("pkdgrav_steps", [False, True])
+@pytest.mark.parametrize("isentropic,balsara,conductivity", [(True, False, 0.0), (False, True, 0.5)])
+def test_symmetric_pass_equals_per_particle_pass(pkdgrav_steps, isentropic, balsara, conductivity):
+    """Every pair setting, pkdgrav3's own-sound-speed Courant signal among them (which the
+    all-pairs reference does not model): the two passes agree to round-off."""
+    out = {}
+    for symmetric in (True, False):
+        cfg = EngineConfig(dim=1, kernel=0, n_smooth=6.0, alpha=1.3, beta=2.6, isentropic=isentropic,
+                           balsara=balsara, conductivity=conductivity, pkdgrav_steps=pkdgrav_steps,
+                           symmetric_forces=symmetric)
+        pos, vel, mass, u = random_gas(8, 1, 400, cfg.box)
+        eng = Engine(pos, vel[:, :1], mass, u, cfg)
+        eng.compute_forces()
+        assert eng.raw.symmetric_force_passes == (1 if symmetric else 0)
+        out[symmetric] = {name: np.array(getattr(eng.raw, name)) for name in ("acc", "dent", "dt_courant", "dt_accel")}
+    for name, x in out[True].items():
+        y = out[False][name]
+        assert np.max(np.abs(x - y)) <= 1e-12 * np.max(np.abs(y)), name
+
+
 def test_serial_tail_equals_all_pairs_reference():
     cfg = EngineConfig(dim=1, kernel=0, n_smooth=6.0, alpha=1.0, beta=2.0, isentropic=False)
     pos, vel, mass, u = rarefied_1d(4, 400, 12)
