@@ -6,12 +6,20 @@ named ``command``; this file only groups them and turns user errors into one lin
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 
-import click
+# Before numpy loads: numpy's and scipy's OpenBLAS pools each keep a thread spinning
+# for a while after a BLAS call (IC builds make some), which takes a core from the
+# engine's threads on a small machine. The engine does no BLAS; one thread is enough.
+# (benchmarks/engine_throughput.py sets it too, so `run_all.py`'s timing of
+# `sphtest run` is what a user gets.)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from . import __version__
-from .errors import UserError
+import click  # noqa: E402
+
+from . import __version__  # noqa: E402
+from .errors import UserError  # noqa: E402
 
 # Verbs in the order ``sphtest --help`` lists them.
 _COMMANDS = [
