@@ -51,6 +51,25 @@ inline int thread_limit() {
 template <typename T>
 struct alignas(64) ThreadVector : std::vector<T> {};
 
+// out = the i < n with keep(i), increasing, found in parallel: each thread lists
+// its static range and the ranges are joined in thread order (the same list on
+// any number of threads). keep(i) may write i's own entries.
+template <typename Keep>
+void indices_where(int64_t n, std::vector<uint32_t>& out, Keep keep) {
+  out.clear();
+  std::vector<ThreadVector<uint32_t>> parts;
+#pragma omp parallel if (n > PARALLEL_MIN)
+  {
+#pragma omp single
+    parts.resize(thread_count());
+    std::vector<uint32_t>& mine = parts[thread_index()];
+#pragma omp for schedule(static)
+    for (int64_t i = 0; i < n; ++i)
+      if (keep(i)) mine.push_back((uint32_t)i);
+  }
+  for (const auto& part : parts) out.insert(out.end(), part.begin(), part.end());
+}
+
 struct Config {
   int dim = 3;                 // iSphDimension
   double box[3] = {1, 1, 1};   // dxPeriod, dyPeriod, dzPeriod (periodic, centred on 0)

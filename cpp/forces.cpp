@@ -237,9 +237,8 @@ ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const C
   const ForceRecord* rec = scratch.records.data();
   scratch.totals.resize(n);
   PairTotals* totals = scratch.totals.data();
-  const OtherSide other{totals, 0};
   const double self = 1.0 + 0.6 * cfg.alpha;
-  int64_t interactions = 0, large = 0;
+  int64_t interactions = 0;
 #pragma omp parallel reduction(+ : interactions) if (n > PARALLEL_MIN)
   {
     std::vector<uint32_t> nbrs;
@@ -250,9 +249,7 @@ ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const C
       int64_t m = handled_pairs(own, i, p.fball.data(), nbrs.data());
       while (m % 8) nbrs[m++] = i;  // r = 0 lanes: nothing on either side
       LanePairSums lanes(self * a.c);
-      OtherSide o = other;
-      o.rung_i = p.rung[i];
-      pair_sums(a, rec, nbrs.data(), m, p.rung.data(), cfg.box, s, lanes, o);
+      pair_sums(a, rec, nbrs.data(), m, p.rung.data(), cfg.box, s, lanes, OtherSide{totals, p.rung[i]});
       PairTotals& t = totals[i];
       t.a[0] += LanePairSums::sum(lanes.ax);
       t.a[1] += LanePairSums::sum(lanes.ay);
@@ -276,16 +273,12 @@ ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const C
           const int64_t c = fb.cells[t];
           for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
             const uint32_t i = (uint32_t)cells.index[q];
-            if (p.fball[i] <= fb.H_split) handle(i);
+            if (p.fball[i] <= fb.H_split) handle(i);  // (the rest are the tail's)
           }
         }
     }
 #pragma omp single
-    for (int64_t i = 0; i < n; ++i)
-      if (!(p.fball[i] <= fb.H_split)) {  // (a NaN support too: no particle is skipped)
-        handle((uint32_t)i);
-        ++large;
-      }
+    for (uint32_t i : scratch.tail) handle(i);
 #pragma omp for schedule(static)
     for (int64_t i = 0; i < n; ++i) {
       const PairTotals& t = totals[i];
@@ -293,7 +286,7 @@ ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const C
       scratch.max_nb_rung[i] = t.rung;
     }
   }
-  return {interactions, n, large};
+  return {interactions, n, (int64_t)scratch.tail.size()};
 }
 }  // namespace
 
@@ -357,10 +350,9 @@ bool plan_symmetric(const Particles& p, const CellList& cells, const Config& cfg
   ForceBlocks& fb = scratch.blocks;
   fb.plan(cells, H_max);
   if (!fb.usable) return false;
-  int64_t large = 0;
-#pragma omp parallel for reduction(+ : large) schedule(static) if (n > PARALLEL_MIN)
-  for (int64_t i = 0; i < n; ++i) large += !(fball[i] <= fb.H_split);
-  return large * 16 <= n;  // the rest run on one thread
+  // (A NaN support too, so that no particle is skipped.)
+  indices_where(n, scratch.tail, [&](int64_t i) { return !(fball[i] <= fb.H_split); });
+  return (int64_t)scratch.tail.size() * 16 <= n;  // they run on one thread
 }
 
 }  // namespace

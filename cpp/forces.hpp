@@ -31,9 +31,11 @@ struct ForceScratch {
   std::vector<std::vector<std::pair<uint32_t, uint32_t>>> found;  // per thread: scatter pairs (i, j), then (slot of i, j)
   std::vector<std::vector<int64_t>> offset;  // per thread: its pairs per slot, then where they go
   std::vector<int64_t> part;                 // pairs per thread's range of slots
-  // The symmetric pass (every particle active): its blocks, and each particle's
-  // totals as the pairs come.
+  // The symmetric pass (every particle active): its blocks, the particles whose
+  // supports are too large for them (handled after, on one thread, in index
+  // order), and each particle's totals as the pairs come.
   ForceBlocks blocks;
+  std::vector<uint32_t> tail;
   std::vector<PairTotals> totals;
 };
 

@@ -388,21 +388,7 @@ void Simulation::open_and_drift(const std::vector<int64_t>& t_start, const std::
     for (uint32_t i : ending) p_.active[i] = 1;
     p_.active_list.swap(ending);
   } else {  // many end now: a scan sets every flag
-    p_.active_list.clear();
-    std::vector<ThreadVector<uint32_t>> active_parts;
-#pragma omp parallel if (n > PARALLEL_MIN)
-    {
-#pragma omp single
-      active_parts.resize(thread_count());
-      std::vector<uint32_t>& mine = active_parts[thread_index()];
-#pragma omp for schedule(static)
-      for (int64_t i = 0; i < n; ++i) {
-        const bool ending = t_end[i] == Tn;
-        p_.active[i] = ending;
-        if (ending) mine.push_back((uint32_t)i);
-      }
-    }
-    for (const auto& part : active_parts) p_.active_list.insert(p_.active_list.end(), part.begin(), part.end());
+    indices_where(n, p_.active_list, [&](int64_t i) { return (p_.active[i] = t_end[i] == Tn) != 0; });
   }
   drift_.add(dt, cells_);
   if (!cfg_.lazy_drift) drift_.catch_up_all(p_, cells_);
