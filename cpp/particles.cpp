@@ -41,9 +41,7 @@ void Particles::set_all_need_density() {
 }
 
 void Particles::list_active() {
-  active_list.clear();
-  for (size_t i = 0; i < active.size(); ++i)
-    if (active[i]) active_list.push_back((uint32_t)i);
+  indices_where((int64_t)active.size(), active_list, [&](int64_t i) { return active[i] != 0; });
 }
 
 // Every per-particle array, once: permute and copy_from walk this list (resize sets
@@ -98,9 +96,7 @@ void Particles::permute(const std::vector<int64_t>& perm) {
   for_each_array(*this, [&](auto& a) { permute_array(a, perm); });
   // Flags moved with their particles; the index lists follow them.
   list_active();
-  density_list.clear();
-  for (size_t i = 0; i < needs_density.size(); ++i)
-    if (needs_density[i]) density_list.push_back((uint32_t)i);
+  indices_where((int64_t)needs_density.size(), density_list, [&](int64_t i) { return needs_density[i] != 0; });
 }
 
 void Particles::copy_from(const Particles& o) {
