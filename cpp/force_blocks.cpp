@@ -68,7 +68,68 @@ void ForceBlocks::plan(const CellList& cl, double H_max) {
   block_start = count;
   cells.resize(nc);
   for (int64_t c : cl.morton) cells[count[rank[block_of[c]]]++] = c;
+  // Neighbours by rank; on an axis of one or two blocks some offsets name the same block.
+  std::vector<std::vector<int64_t>> later_of(nblocks);
+  earlier_count.assign(nblocks, 0);
+  for (int64_t b = 0; b < nblocks; ++b) {
+    const int bc[3] = {(int)(b % nb[0]), (int)((b / nb[0]) % nb[1]), (int)(b / ((int64_t)nb[0] * nb[1]))};
+    std::vector<int64_t> around;
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int d[3] = {dx, dy, dz};
+          int64_t o = 0;
+          for (int k = 2; k >= 0; --k) o = o * nb[k] + (bc[k] + d[k] + nb[k]) % nb[k];
+          if (colour_of(o) > colour_of(b)) around.push_back(o);
+        }
+    std::sort(around.begin(), around.end());
+    around.erase(std::unique(around.begin(), around.end()), around.end());
+    for (int64_t o : around) {
+      later_of[rank[b]].push_back(rank[o]);
+      ++earlier_count[rank[o]];
+    }
+  }
+  later_start.assign(1, 0);
+  later.clear();
+  for (const auto& l : later_of) {
+    later.insert(later.end(), l.begin(), l.end());
+    later_start.push_back((int64_t)later.size());
+  }
   usable = true;
+}
+
+BlockQueue::BlockQueue(const ForceBlocks& fb)
+    : fb_(fb), nblocks_(fb.blocks()), waiting_(new std::atomic<int32_t>[fb.blocks()]),
+      ready_(new std::atomic<int64_t>[fb.blocks()]) {
+  for (int64_t b = 0; b < nblocks_; ++b) {
+    waiting_[b].store(fb.earlier_count[b], std::memory_order_relaxed);
+    ready_[b].store(-1, std::memory_order_relaxed);
+  }
+  for (int64_t b = 0; b < nblocks_; ++b)
+    if (fb.earlier_count[b] == 0) push(b);
+}
+
+void BlockQueue::push(int64_t b) {
+  ready_[pushed_.fetch_add(1, std::memory_order_relaxed)].store(b, std::memory_order_release);
+}
+
+int64_t BlockQueue::next() {
+  const int64_t k = taken_.fetch_add(1, std::memory_order_relaxed);
+  if (k >= nblocks_) return -1;
+  // Slot k fills: every block not yet pushed waits on one that is running.
+  int64_t b;
+  while ((b = ready_[k].load(std::memory_order_acquire)) < 0) {
+#if defined(__x86_64__)
+    __builtin_ia32_pause();
+#endif
+  }
+  return b;
+}
+
+void BlockQueue::done(int64_t b) {
+  // acq_rel: the last neighbour done makes every earlier one's sums visible to the next block's thread.
+  for (int64_t t = fb_.later_start[b]; t < fb_.later_start[b + 1]; ++t)
+    if (waiting_[fb_.later[t]].fetch_sub(1, std::memory_order_acq_rel) == 1) push(fb_.later[t]);
 }
 
 }  // namespace sph

@@ -4,10 +4,13 @@
 // pair (i, j) once, from the particle with the larger support, and adds its
 // terms to both; the blocks of one colour can then run on any threads at once,
 // each adding to particles no other block of its colour touches. Each block runs
-// on one thread, in a fixed order, and the colours one after another, so every
-// particle's sums are added in the same order whatever the number of threads.
+// on one thread, in a fixed order, and after its neighbours of earlier colours
+// (the only blocks that add to the same particles), so every particle's sums are
+// added in colour order whatever the number of threads.
 #pragma once
+#include <atomic>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "cells.hpp"
@@ -18,6 +21,11 @@ struct ForceBlocks {
   std::vector<int64_t> cells;         // the cells of each block in turn, each block's in Morton order
   std::vector<int64_t> block_start;   // into cells (blocks + 1), blocks grouped by colour
   std::vector<int64_t> colour_start;  // into the blocks (colours + 1)
+  // Each block's neighbours (blocks at most one apart along every axis) of later
+  // colours, and its number of neighbours of earlier colours.
+  std::vector<int64_t> later_start;  // into later (blocks + 1)
+  std::vector<int64_t> later;
+  std::vector<int32_t> earlier_count;
   // A particle whose support is at most H_split is handled within its block; the
   // few larger ones after every colour, in index order, on one thread.
   double H_split = 0;
@@ -30,6 +38,27 @@ struct ForceBlocks {
   void plan(const CellList& cells, double H_max);
   int64_t blocks() const { return (int64_t)block_start.size() - 1; }
   int colours() const { return (int)colour_start.size() - 1; }
+};
+
+// The blocks of a plan handed out to the threads of one pass: a block as soon as
+// its neighbours of earlier colours are done, with no barrier between colours
+// (one slow block held every thread at each colour's end). Blocks come out in the
+// order they became ready, the blocks of the first colour first.
+class BlockQueue {
+ public:
+  explicit BlockQueue(const ForceBlocks& fb);
+  // The next block, waiting until one is ready; -1 once every block is handed out.
+  int64_t next();
+  // Block b is done: its later neighbours with nothing earlier left become ready.
+  void done(int64_t b);
+
+ private:
+  void push(int64_t b);
+  const ForceBlocks& fb_;
+  const int64_t nblocks_;
+  std::unique_ptr<std::atomic<int32_t>[]> waiting_;  // each block's earlier neighbours not yet done
+  std::unique_ptr<std::atomic<int64_t>[]> ready_;    // blocks in the order they became ready (-1: not yet)
+  std::atomic<int64_t> pushed_{0}, taken_{0};
 };
 
 }  // namespace sph

@@ -225,7 +225,7 @@ int64_t handled_pairs(const NeighbourLists::Span list, uint32_t i, const double*
 }
 
 // Every particle active: each pair once (handled_pairs), its terms added to both
-// particles, block by block in the colours of scratch.blocks (force_blocks.hpp).
+// particles, block by block, each after its neighbours of earlier colours (force_blocks.hpp).
 // Half the pair evaluations of force_loop, and no scatter lists.
 template <int KT>
 ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const CellList& cells, const Config& cfg,
@@ -239,6 +239,7 @@ ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const C
   PairTotals* totals = scratch.totals.data();
   const double self = 1.0 + 0.6 * cfg.alpha;
   int64_t interactions = 0;
+  BlockQueue queue(fb);
 #pragma omp parallel reduction(+ : interactions) if (n > PARALLEL_MIN)
   {
     std::vector<uint32_t> nbrs;
@@ -266,17 +267,15 @@ ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const C
       t.signal = self * rec[i].c;
       t.rung = 0;
     }
-    for (int colour = 0; colour < fb.colours(); ++colour) {
-#pragma omp for schedule(dynamic, 1)
-      for (int64_t b = fb.colour_start[colour]; b < fb.colour_start[colour + 1]; ++b)
-        for (int64_t t = fb.block_start[b]; t < fb.block_start[b + 1]; ++t) {
-          const int64_t c = fb.cells[t];
-          for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
-            const uint32_t i = (uint32_t)cells.index[q];
-            if (p.fball[i] <= fb.H_split) handle(i);  // (the rest are the tail's)
-          }
+    for (int64_t b; (b = queue.next()) >= 0; queue.done(b))
+      for (int64_t t = fb.block_start[b]; t < fb.block_start[b + 1]; ++t) {
+        const int64_t c = fb.cells[t];
+        for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
+          const uint32_t i = (uint32_t)cells.index[q];
+          if (p.fball[i] <= fb.H_split) handle(i);  // (the rest are the tail's)
         }
-    }
+      }
+#pragma omp barrier
 #pragma omp single
     for (uint32_t i : scratch.tail) handle(i);
 #pragma omp for schedule(static)
