@@ -138,8 +138,11 @@ PYBIND11_MODULE(_engine, m) {
       .def_readonly("density_interactions", &Simulation::density_interactions)
       .def_readonly("force_interactions", &Simulation::force_interactions)
       .def_readonly("symmetric_force_passes", &Simulation::symmetric_force_passes)
+      .def_readonly("symmetric_three_colour_passes", &Simulation::symmetric_three_colour_passes)
       .def_readonly("symmetric_tail_particles", &Simulation::symmetric_tail_particles)
       .def_readonly("particle_updates", &Simulation::particle_updates)
+      .def("force_plan_unordered_conflicts", [](const Simulation& s) { return s.force_blocks().unordered_conflicts(); },
+           "ForceBlocks::unordered_conflicts of the symmetric pass's last usable plan (-1: none yet)")
 #define VEC3(name) .def_property_readonly(#name, [](py::object self) { \
         Simulation& s = self.cast<Simulation&>(); auto& a = s.particles().name; \
         return view<double>(a.data(), {(py::ssize_t)a.rows(), 3}, self); })

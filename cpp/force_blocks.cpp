@@ -1,46 +1,90 @@
 #include "force_blocks.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <set>
 
 namespace sph {
 
 namespace {
-// Blocks of one colour for the threads to share: fewer, and one slow block holds
-// every thread at the colour's end.
+// Blocks of one colour for the threads to share: fewer, and the pass is nearly serial.
 constexpr int64_t MIN_BLOCKS_PER_COLOUR = 4;
+// Fewer blocks than this with two colours an axis, and three are tried: the last
+// block to finish holds the other threads, and a thin tube had 10 blocks.
+constexpr int64_t FEW_BLOCKS = 32;
 // Distances compared with a margin for the rounding of cell widths.
 constexpr double MARGIN = 1.0 + 1e-9;
+
+// Blocks along one axis of n cells of width w, for supports up to H_max, with k
+// colours repeating along it. Blocks of one colour are k - 1 blocks apart, so a
+// block may reach (k - 1) / 2 of a block beyond its own cells.
+struct AxisPlan {
+  int blocks = 1, colours = 1;  // one block, one colour: nothing kept apart along the axis
+  double H_split = std::numeric_limits<double>::infinity();
+};
+
+AxisPlan axis_plan(int n, double w, double H_max, double skin, int k) {
+  // Cells a block needs for every support, up to twice the least: wider blocks leave
+  // too few of them, and the rare larger supports go to the serial tail.
+  const double least = k == 2 ? 2.0 : 1.0;
+  const double need = std::ceil(2.0 * (H_max + skin) * MARGIN / ((k - 1) * w));
+  const int b = (int)std::min(std::max(need, least), 2.0 * least);
+  int m = n / b;
+  m -= m % k;  // whole periods of the colours, so they repeat across the periodic wrap
+  if (m < k) return {};
+  // Every block spans at least n / m cells; a pair inside H_split of a block's
+  // particle (each up to skin outside its cell) stays within (k - 1) / 2 of that.
+  return {m, k, (n / m) * w * (k - 1) / (2.0 * MARGIN) - skin};
+}
 }  // namespace
 
 void ForceBlocks::plan(const CellList& cl, double H_max) {
   usable = false;
-  cells.clear();
-  block_start.assign(1, 0);
-  colour_start.assign(1, 0);
-  int nb[3] = {1, 1, 1};
-  H_split = std::numeric_limits<double>::infinity();
-  int coloured = 0;
-  for (int k = 0; k < cl.dim; ++k) {
-    const int n = cl.ncell[k];
-    const double w = cl.width[k];
-    // Cells a block needs for every support, between 2 and 4: wider blocks leave
-    // too few of them, and the rare larger supports go to the serial tail.
-    const double need = std::ceil(2.0 * (H_max + cl.skin) * MARGIN / w);
-    const int b = (int)std::min(std::max(need, 2.0), 4.0);
-    int m = n / b;
-    m -= m % 2;  // an even count, so the parity alternates across the periodic wrap
-    if (m < 2) continue;  // the whole axis one block: nothing to keep apart along it
-    nb[k] = m;
-    ++coloured;
-    // Every block spans at least n / m cells; a pair inside H_split of a block's
-    // particle (each up to skin outside its cell) stays within half that gap.
-    H_split = std::min(H_split, (n / m) * w / (2.0 * MARGIN) - cl.skin);
+  AxisPlan ax[3];
+  auto total_blocks = [&] { return (int64_t)ax[0].blocks * ax[1].blocks * ax[2].blocks; };
+  for (int k = 0; k < cl.dim; ++k) ax[k] = axis_plan(cl.ncell[k], cl.width[k], H_max, cl.skin, 2);
+  if (total_blocks() < FEW_BLOCKS)
+    for (int k = 0; k < cl.dim; ++k) {
+      const AxisPlan three = axis_plan(cl.ncell[k], cl.width[k], H_max, cl.skin, 3);
+      if (three.blocks > ax[k].blocks) ax[k] = three;
+    }
+  H_split = std::min({ax[0].H_split, ax[1].H_split, ax[2].H_split});
+  int nb[3], ncol[3], shape[9];
+  for (int k = 0; k < 3; ++k) {
+    nb[k] = ax[k].blocks;
+    ncol[k] = ax[k].colours;
+    shape[k] = cl.ncell[k], shape[3 + k] = nb[k], shape[6 + k] = ncol[k];
   }
-  const int64_t nblocks = (int64_t)nb[0] * nb[1] * nb[2];
-  if (coloured == 0 || !(H_split > 0) || nblocks >> coloured < MIN_BLOCKS_PER_COLOUR) return;
-  // Each cell's block, and the blocks ordered by colour, then by block index.
+  const int ncolours = colours = ncol[0] * ncol[1] * ncol[2];
+  const int64_t nblocks = total_blocks();
+  if (ncolours == 1 || !(H_split > 0) || nblocks < MIN_BLOCKS_PER_COLOUR * ncolours) return;
+  usable = true;
+  for (int k = 0; k < 3; ++k) width_[k] = cl.width[k];
+  skin_ = cl.skin;
+  split_ = H_split;
+  // The blocks depend on the grid and the blocks and colours along each axis only:
+  // the same as the last plan's at most full passes (only H_split moves).
+  if (std::equal(shape, shape + 9, shape_)) return;
+  std::copy(shape, shape + 9, shape_);
+  auto coords_of = [&](int64_t b, int bc[3]) {
+    bc[0] = (int)(b % nb[0]);
+    bc[1] = (int)((b / nb[0]) % nb[1]);
+    bc[2] = (int)(b / ((int64_t)nb[0] * nb[1]));
+  };
+  std::vector<int> colour(nblocks);
+  for (int64_t b = 0; b < nblocks; ++b) {
+    int bc[3];
+    coords_of(b, bc);
+    colour[b] = bc[0] % ncol[0] + ncol[0] * (bc[1] % ncol[1] + ncol[1] * (bc[2] % ncol[2]));
+  }
+  // The blocks ranked by colour, then by block index.
+  std::vector<int64_t> rank(nblocks), per_colour(ncolours + 1, 0);
+  for (int64_t b = 0; b < nblocks; ++b) ++per_colour[colour[b] + 1];
+  for (int c = 0; c < ncolours; ++c) per_colour[c + 1] += per_colour[c];
+  for (int64_t b = 0; b < nblocks; ++b) rank[b] = per_colour[colour[b]]++;
+  // Each cell's block; the cells bucketed by the rank of their block, each bucket in Morton order.
   const int64_t nc = cl.ncells();
   std::vector<int64_t> block_of(nc);
   for (int64_t c = 0; c < nc; ++c) {
@@ -48,39 +92,33 @@ void ForceBlocks::plan(const CellList& cl, double H_max) {
     cl.cell_coords(c, cc);
     int64_t b = 0;
     for (int k = 2; k >= 0; --k) b = b * nb[k] + (int64_t)cc[k] * nb[k] / cl.ncell[k];
-    block_of[c] = b;
+    block_of[c] = rank[b];
   }
-  auto colour_of = [&](int64_t b) {
-    const int64_t bx = b % nb[0], by = (b / nb[0]) % nb[1], bz = b / ((int64_t)nb[0] * nb[1]);
-    return (int)((bx & 1) | (by & 1) << 1 | (bz & 1) << 2);
-  };
-  std::vector<int64_t> rank(nblocks), blocks_by_colour;
-  for (int colour = 0; colour < 8; ++colour) {
-    const int64_t before = (int64_t)blocks_by_colour.size();
-    for (int64_t b = 0; b < nblocks; ++b)
-      if (colour_of(b) == colour) { rank[b] = (int64_t)blocks_by_colour.size(); blocks_by_colour.push_back(b); }
-    if ((int64_t)blocks_by_colour.size() > before) colour_start.push_back((int64_t)blocks_by_colour.size());
-  }
-  // Cells bucketed by the rank of their block, each bucket in Morton order.
   std::vector<int64_t> count(nblocks + 1, 0);
-  for (int64_t c = 0; c < nc; ++c) ++count[rank[block_of[c]] + 1];
+  for (int64_t c = 0; c < nc; ++c) ++count[block_of[c] + 1];
   for (int64_t r = 0; r < nblocks; ++r) count[r + 1] += count[r];
   block_start = count;
   cells.resize(nc);
-  for (int64_t c : cl.morton) cells[count[rank[block_of[c]]]++] = c;
-  // Neighbours by rank; on an axis of one or two blocks some offsets name the same block.
+  for (int64_t c : cl.morton) cells[count[block_of[c]]++] = c;
+  // Neighbours by rank: the blocks fewer than k blocks away along every axis of k
+  // colours, which may add to the same particles (on an axis of few blocks some
+  // offsets name the same block).
   std::vector<std::vector<int64_t>> later_of(nblocks);
   earlier_count.assign(nblocks, 0);
+  int reach[3];
+  for (int k = 0; k < 3; ++k) reach[k] = ncol[k] - 1;
+  std::vector<int64_t> around;
   for (int64_t b = 0; b < nblocks; ++b) {
-    const int bc[3] = {(int)(b % nb[0]), (int)((b / nb[0]) % nb[1]), (int)(b / ((int64_t)nb[0] * nb[1]))};
-    std::vector<int64_t> around;
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
+    int bc[3];
+    coords_of(b, bc);
+    around.clear();
+    for (int dz = -reach[2]; dz <= reach[2]; ++dz)
+      for (int dy = -reach[1]; dy <= reach[1]; ++dy)
+        for (int dx = -reach[0]; dx <= reach[0]; ++dx) {
           const int d[3] = {dx, dy, dz};
           int64_t o = 0;
           for (int k = 2; k >= 0; --k) o = o * nb[k] + (bc[k] + d[k] + nb[k]) % nb[k];
-          if (colour_of(o) > colour_of(b)) around.push_back(o);
+          if (colour[o] > colour[b]) around.push_back(o);
         }
     std::sort(around.begin(), around.end());
     around.erase(std::unique(around.begin(), around.end()), around.end());
@@ -95,7 +133,41 @@ void ForceBlocks::plan(const CellList& cl, double H_max) {
     later.insert(later.end(), l.begin(), l.end());
     later_start.push_back((int64_t)later.size());
   }
-  usable = true;
+}
+
+int64_t ForceBlocks::unordered_conflicts() const {
+  const int64_t nblocks = blocks();
+  if (nblocks <= 0) return -1;
+  const int* ncell = shape_;
+  // Each block's cells along each axis: a run [lo, lo + len) of the periodic grid.
+  std::vector<std::array<int, 6>> span(nblocks);
+  for (int64_t b = 0; b < nblocks; ++b) {
+    int lo[3] = {ncell[0], ncell[1], ncell[2]}, hi[3] = {-1, -1, -1};
+    for (int64_t t = block_start[b]; t < block_start[b + 1]; ++t) {
+      const int64_t c = cells[t];
+      const int cc[3] = {(int)(c % ncell[0]), (int)((c / ncell[0]) % ncell[1]), (int)(c / ((int64_t)ncell[0] * ncell[1]))};
+      for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], cc[k]), hi[k] = std::max(hi[k], cc[k]);
+    }
+    for (int k = 0; k < 3; ++k) span[b][k] = lo[k], span[b][3 + k] = hi[k] - lo[k] + 1;
+  }
+  std::set<std::pair<int64_t, int64_t>> edges;
+  for (int64_t b = 0; b < nblocks; ++b)
+    for (int64_t t = later_start[b]; t < later_start[b + 1]; ++t) edges.insert({std::min(b, later[t]), std::max(b, later[t])});
+  const double reach = 2.0 * (split_ + skin_);
+  int64_t bad = 0;
+  for (int64_t a = 0; a < nblocks; ++a)
+    for (int64_t b = a + 1; b < nblocks; ++b) {
+      bool near = true;
+      for (int k = 0; k < 3 && near; ++k) {
+        const int n = ncell[k];
+        // Whole cells between the two runs, the shorter way round the periodic axis.
+        const int ahead = ((span[b][k] - span[a][k]) % n + n) % n, behind = ((span[a][k] - span[b][k]) % n + n) % n;
+        const int gap = std::min(ahead - span[a][3 + k], behind - span[b][3 + k]);
+        near = gap * width_[k] < reach;
+      }
+      bad += near && !edges.count({a, b});
+    }
+  return bad;
 }
 
 BlockQueue::BlockQueue(const ForceBlocks& fb)

@@ -285,7 +285,7 @@ ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const C
       scratch.max_nb_rung[i] = t.rung;
     }
   }
-  return {interactions, n, (int64_t)scratch.tail.size()};
+  return {interactions, n, (int64_t)scratch.tail.size(), fb.colours};
 }
 }  // namespace
 

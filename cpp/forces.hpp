@@ -21,6 +21,7 @@ struct ForceResult {
   int64_t interactions = 0;  // neighbour pairs evaluated
   int64_t updates = 0;       // active particles whose force was computed
   int64_t tail = -1;         // the symmetric pass: particles it handled on one thread (-1: not symmetric)
+  int colours = 0;           // the symmetric pass: the colours of its blocks
 };
 
 // Buffers a force pass reuses: records of the particles it reads, and the

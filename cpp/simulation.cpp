@@ -329,6 +329,7 @@ void Simulation::force_pass(const char* when) {
   force_interactions += res.interactions;
   if (res.tail >= 0) {
     ++symmetric_force_passes;
+    symmetric_three_colour_passes += res.colours % 3 == 0;
     symmetric_tail_particles += res.tail;
   }
   particle_updates += res.updates;

@@ -71,11 +71,13 @@ class Simulation {
 
   Particles& particles() { return p_; }
   const Config& config() const { return cfg_; }
+  const ForceBlocks& force_blocks() const { return force_scratch_.blocks; }  // the symmetric pass's last plan
   double time() const { return time_; }
   int64_t steps_done() const { return steps_; }
   int64_t density_interactions = 0, force_interactions = 0, particle_updates = 0;
-  // Force passes that took the symmetric loop, and the particles their serial tails handled.
-  int64_t symmetric_force_passes = 0, symmetric_tail_particles = 0;
+  // Force passes that took the symmetric loop, those of them whose blocks had three
+  // colours along some axis, and the particles their serial tails handled.
+  int64_t symmetric_force_passes = 0, symmetric_three_colour_passes = 0, symmetric_tail_particles = 0;
 
  private:
   void rebuild_cells();

@@ -1,6 +1,6 @@
 """The symmetric force pass (cpp/force_blocks.hpp, cpp/forces.cpp): with every particle
 active, each pair is evaluated once, by the particle with the larger support, and its terms
-are added to both, block by block in colours. It must give what each particle's own sum
+are added to both, block by block, each after its neighbours of earlier colours. It must give what each particle's own sum
 gives, to round-off, count the same interactions, give the same bits on any number of
 threads, and its serial tail (supports too large for the blocks) must do the same."""
 import numpy as np
@@ -59,6 +59,20 @@ def test_symmetric_pass_equals_per_particle_pass(pkdgrav_steps, isentropic, bals
         assert np.max(np.abs(x - y)) <= 1e-12 * np.max(np.abs(y)), name
 
 
+def test_three_colour_blocks_equal_all_pairs_reference():
+    """A thin 3D tube: two colours give too few blocks along it, three give twice as many,
+    each reaching a whole block; the sums are still every pair's, once."""
+    box = (1.0, 0.1, 0.1)
+    cfg = EngineConfig(dim=3, box=box, kernel=0, n_smooth=16.0, alpha=1.0, beta=2.0, threads=2)
+    pos, vel, mass, u = random_gas(5, 3, 1500, box)
+    eng = Engine(pos, vel, mass, u, cfg)
+    eng.compute_forces()
+    assert eng.raw.symmetric_force_passes == 1 and eng.raw.symmetric_three_colour_passes == 1
+    assert eng.raw.symmetric_tail_particles == 0
+    assert eng.raw.force_plan_unordered_conflicts() == 0
+    assert_matches(eng, cfg)
+
+
 def test_serial_tail_equals_all_pairs_reference():
     cfg = EngineConfig(dim=1, kernel=0, n_smooth=6.0, alpha=1.0, beta=2.0, isentropic=False)
     pos, vel, mass, u = rarefied_1d(4, 400, 12)
@@ -74,17 +88,19 @@ def run(pos, vel, mass, u, cfg, steps):
     return eng, [eng.step(0.01) for _ in range(steps)]
 
 
-@pytest.mark.parametrize("dim,n,box,n_smooth", [(2, 6000, (1.0, 1.0, 1.0), 16.0), (3, 24000, (1.0, 1.0, 1.0), 16.0)])
-def test_symmetric_pass_follows_per_particle_pass_through_steps(dim, n, box, n_smooth):
+@pytest.mark.parametrize("dim,n,box,steps", [(2, 6000, (1.0, 1.0, 1.0), 3), (3, 24000, (1.0, 1.0, 1.0), 3),
+                                            (3, 6000, (1.0, 0.1, 0.1), 1)])
+def test_symmetric_pass_follows_per_particle_pass_through_steps(dim, n, box, steps):
     """Block steps with a hot spot (rungs, wake-ups, full substeps inside a base step): the
-    runs stay equal to round-off, on the same rungs, with the same interactions counted."""
+    runs stay equal to round-off, on the same rungs, with the same interactions counted.
+    (The thin tube's blocks have three colours; its one step is 426 substeps.)"""
     pos, vel, mass, u = hot_spot_gas(2, n, box)
     pos[:, dim:] = vel[:, dim:] = 0.0
     runs = []
     for symmetric in (True, False):
-        cfg = EngineConfig(dim=dim, box=box, kernel=0, n_smooth=n_smooth, alpha=1.0, beta=2.0, threads=2,
+        cfg = EngineConfig(dim=dim, box=box, kernel=0, n_smooth=16.0, alpha=1.0, beta=2.0, threads=2,
                            symmetric_forces=symmetric)
-        runs.append(run(pos, vel[:, :dim], mass, u, cfg, 3))
+        runs.append(run(pos, vel[:, :dim], mass, u, cfg, steps))
     (a, ra), (b, rb) = runs
     # (Later passes may find supports grown too large for enough blocks: per particle then.)
     assert a.raw.symmetric_force_passes >= 2 and b.raw.symmetric_force_passes == 0
@@ -96,16 +112,21 @@ def test_symmetric_pass_follows_per_particle_pass_through_steps(dim, n, box, n_s
         assert np.max(np.abs(x - y)) <= 1e-11 * np.max(np.abs(x)), name
 
 
-def test_symmetric_pass_gives_the_same_bits_on_one_two_and_three_threads():
-    """Each block runs on one thread and the colours in turn, so every particle's terms are
-    added in one order whatever the threads."""
-    box = (1.0, 1.0, 1.0)
-    pos, vel, mass, u = hot_spot_gas(6, 24000, box)
+@pytest.mark.parametrize("n,box,three_colours", [(24000, (1.0, 1.0, 1.0), False), (6000, (1.0, 0.1, 0.1), True)])
+def test_symmetric_pass_gives_the_same_bits_on_one_two_and_three_threads(n, box, three_colours):
+    """Each block runs on one thread, after its neighbours of earlier colours, so every
+    particle's terms are added in one order whatever the threads. A thin tube's grid gives
+    too few blocks with two colours, and three colours along its length."""
+    pos, vel, mass, u = hot_spot_gas(6, n, box)
     runs = []
     for threads in (1, 2, 3):
         cfg = EngineConfig(dim=3, box=box, kernel=0, n_smooth=16.0, alpha=1.0, beta=2.0, threads=threads)
         runs.append(run(pos, vel, mass, u, cfg, 2)[0])
     assert all(e.raw.symmetric_force_passes >= 2 for e in runs)
+    assert all((e.raw.symmetric_three_colour_passes == e.raw.symmetric_force_passes) == three_colours for e in runs)
+    # Every two blocks that may add to one particle are ordered (a race here changes no bits
+    # that three runs would show, so the plan itself is checked).
+    assert all(e.raw.force_plan_unordered_conflicts() == 0 for e in runs)
     for name in ("pos", "vel", "rho", "fball", "u"):
         first = runs[0].get(name)
         for other in runs[1:]:
