@@ -153,7 +153,9 @@ void CellSpeeds::measure(const Particles& p, const CellList& cells, int64_t c) {
 
 void CellSpeeds::refresh(const Particles& p, const CellList& cells) {
   const int64_t nc = cells.ncells();
-#pragma omp parallel for schedule(dynamic, 64) if (nc > PARALLEL_MIN)
+  // Parallel by the particles the cells hold (a thin tube's 100 cells hold 18k),
+  // in pieces of a few cells, so that few cells still split between threads.
+#pragma omp parallel for schedule(dynamic, 8) if ((int64_t)cells.index.size() > PARALLEL_MIN)
   for (int64_t c = 0; c < nc; ++c)
     if (stale_[c]) measure(p, cells, c);
   v2max_ = 0.0;

@@ -60,8 +60,12 @@ class CellSpeeds {
  public:
   // Every cell to be recomputed (new cells, or every particle kicked).
   void invalidate(const CellList& cells);
-  // The cell of particle i had a velocity changed.
-  void touch(const CellList& cells, int64_t i) { stale_[cells.cell_of[i]] = 1; }
+  // The cell of particle i had a velocity changed (from any thread).
+  void touch(const CellList& cells, int64_t i) {
+    uint8_t& stale = stale_[cells.cell_of[i]];
+#pragma omp atomic write
+    stale = 1;
+  }
   // Recompute the stale cells; then the maxima over all particles.
   void refresh(const Particles& p, const CellList& cells);
   double v2max() const { return v2max_; }

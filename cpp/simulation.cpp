@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "density.hpp"
@@ -126,17 +127,67 @@ void Simulation::start_rungs(double dDelta) {
   if (cfg_.rung_limiter) limit_rungs(p_, nb_, cells_, cfg_);
 }
 
+namespace {
+// The k-th smallest of the m values v(j), as std::nth_element finds it, with the
+// threads sharing the work: counts in buckets over [min, max] (a monotone map, so
+// a bucket's values lie between its neighbours') find the bucket that holds it,
+// and only that bucket's values are selected from. One thread's selection was
+// 2 % of the 3D tube's step on 2 threads.
+template <typename Value>
+double kth_smallest(int64_t m, int64_t k, Value v) {
+  auto serial = [&] {
+    std::vector<double> h(m);
+    for (int64_t j = 0; j < m; ++j) h[j] = v(j);
+    std::nth_element(h.begin(), h.begin() + k, h.end());
+    return h[k];
+  };
+  if (m <= PARALLEL_MIN) return serial();
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  bool finite = true;
+#pragma omp parallel for schedule(static) reduction(min : lo) reduction(max : hi) reduction(&& : finite)
+  for (int64_t j = 0; j < m; ++j) {
+    const double x = v(j);
+    finite = finite && std::isfinite(x);
+    lo = std::min(lo, x);
+    hi = std::max(hi, x);
+  }
+  if (!finite) return serial();  // (the order std::nth_element gives NaN)
+  if (!(hi > lo)) return lo;
+  constexpr int B = 4096;
+  const double scale = B / (hi - lo);
+  auto bucket = [&](double x) { return std::min(B - 1, (int)((x - lo) * scale)); };
+  std::vector<int64_t> count(B, 0);
+#pragma omp parallel
+  {
+    std::vector<int64_t> mine(B, 0);
+#pragma omp for schedule(static) nowait
+    for (int64_t j = 0; j < m; ++j) ++mine[bucket(v(j))];
+#pragma omp critical
+    for (int b = 0; b < B; ++b) count[b] += mine[b];
+  }
+  int b = 0;
+  while (k >= count[b]) k -= count[b++];
+  std::vector<double> in;  // the bucket's values, in any order
+#pragma omp parallel
+  {
+    std::vector<double> mine;
+#pragma omp for schedule(static) nowait
+    for (int64_t j = 0; j < m; ++j)
+      if (bucket(v(j)) == b) mine.push_back(v(j));
+#pragma omp critical
+    in.insert(in.end(), mine.begin(), mine.end());
+  }
+  std::nth_element(in.begin(), in.begin() + k, in.end());
+  return in[k];
+}
+}  // namespace
+
 void Simulation::set_cell_width() {
   // The width follows the supports once a base step (a substep's rebuild keeps it):
   // the median of every 8th particle's (of all of them for small runs) is near
   // enough, and one thread's selection over 2M was 20 ms a step.
-  const int64_t n = p_.size(), stride = n > 65536 ? 8 : 1;
-  std::vector<double> h;
-  h.reserve(n / stride + 1);
-  for (int64_t i = 0; i < n; i += stride) h.push_back(p_.fball[i]);
-  auto mid = h.begin() + h.size() / 2;
-  std::nth_element(h.begin(), mid, h.end());
-  cell_width_ = 2.0 * *mid;
+  const int64_t n = p_.size(), stride = n > 65536 ? 8 : 1, m = (n + stride - 1) / stride;
+  cell_width_ = 2.0 * kth_smallest(m, m / 2, [&](int64_t j) { return p_.fball[j * stride]; });
 }
 
 void Simulation::sort_by_cell() {
@@ -504,6 +555,7 @@ StepStats Simulation::step(double dDelta) {
       const int64_t i = p_.active_list[k];
       const double half = 0.5 * ticks_to_time(t_end[i] - t_start[i]);
       p_.vel.row(i) += p_.acc.row(i) * half;
+      speeds_.touch(cells_, i);
       p_.ent[i] += p_.dent[i] * half;
       p_.vpred.row(i) = p_.vel.row(i);
       p_.entpred[i] = p_.ent[i];
@@ -519,7 +571,6 @@ StepStats Simulation::step(double dDelta) {
       t_start[i] = Tn;
       t_end[i] = Tn + len(rn);
     }
-    for (int64_t k = 0; k < nactive; ++k) speeds_.touch(cells_, p_.active_list[k]);  // kicked
     if (!base_end) ends.add_all(p_.active_list, t_end);
     if (bad_ent < n)
       fault(bad_ent, std::string(cfg_.isentropic ? "entropy function A" : "internal energy u") + " = " +
@@ -556,10 +607,18 @@ StepStats Simulation::step(double dDelta) {
   drift_.clear();  // the last substep was a full one: every particle is current
   ++steps_;
   st.time = time_;
-  int rmax = 0;
-  for (int64_t i = 0; i < n; ++i) rmax = std::max(rmax, (int)saved_.rung[i]);
-  st.rung_histogram.assign(rmax + 1, 0);
-  for (int64_t i = 0; i < n; ++i) st.rung_histogram[saved_.rung[i]]++;
+  int64_t histogram[TICK_BITS + 1] = {};  // (rungs are at most TICK_BITS)
+#pragma omp parallel if (n > PARALLEL_MIN)
+  {
+    int64_t mine[TICK_BITS + 1] = {};
+#pragma omp for schedule(static) nowait
+    for (int64_t i = 0; i < n; ++i) mine[saved_.rung[i]]++;
+#pragma omp critical
+    for (int r = 0; r <= TICK_BITS; ++r) histogram[r] += mine[r];
+  }
+  int rmax = TICK_BITS;
+  while (rmax > 0 && histogram[rmax] == 0) --rmax;
+  st.rung_histogram.assign(histogram, histogram + rmax + 1);
   st.density_interactions = density_interactions - d0;
   st.force_interactions = force_interactions - f0;
   st.particle_updates = particle_updates - u0;

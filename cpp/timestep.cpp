@@ -50,7 +50,8 @@ int64_t limit_rungs(Particles& p, const NeighbourLists& nb, const CellList& cell
   std::vector<std::vector<std::pair<uint32_t, int32_t>>> parts;
   int64_t raised_total = 0;
   for (int pass = 0; pass < 64; ++pass) {
-#pragma omp parallel for schedule(static) if (nc > PARALLEL_MIN)
+    // (Parallel by the particles the cells hold: a thin tube's 100 cells hold 18k.)
+#pragma omp parallel for schedule(dynamic, 8) if (n > PARALLEL_MIN)
     for (int64_t c = 0; c < nc; ++c) {
       if (!dirty[c]) continue;
       dirty[c] = 0;
