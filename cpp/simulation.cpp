@@ -131,8 +131,8 @@ namespace {
 // The k-th smallest of the m values v(j), as std::nth_element finds it, with the
 // threads sharing the work: counts in buckets over [min, max] (a monotone map, so
 // a bucket's values lie between its neighbours') find the bucket that holds it,
-// and only that bucket's values are selected from. One thread's selection was
-// 2 % of the 3D tube's step on 2 threads.
+// and only that bucket's values are selected from. (One thread's selection held
+// the other thread for 0.4 % of the 3D tube's 2-thread step.)
 template <typename Value>
 double kth_smallest(int64_t m, int64_t k, Value v) {
   auto serial = [&] {
