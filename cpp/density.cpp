@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numeric>
 #include <sstream>
 #include <vector>
 
@@ -345,24 +344,10 @@ struct Solver {
     auto needs = [&](int64_t i) { return p.needs_density[i] != 0; };
     // One batch for each block: within the largest first search radius of its particles.
     std::vector<double> block_R(nblocks, 0.0);
-    std::vector<int> size_class(nblocks, 0);
 #pragma omp parallel for schedule(static) if (nblocks > 64)
-    for (int64_t b = 0; b < nblocks; ++b) {
-      uint64_t solves = 0;
-      for (int64_t t = blocks[b].begin; t < blocks[b].end; ++t) {
-        const int64_t c = todo[t];
-        block_R[b] = std::max(block_R[b], cell_max(cells, c, needs, [&](int64_t i) { return first_radius(i); }));
-        for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) solves += needs(cells.index[q]);
-      }
-      size_class[b] = 64 - __builtin_clzll(solves | 1);
-    }
-    // Blocks handed out by size class, largest first, each class in Morton order: a
-    // solve costs about the same anywhere (nSmooth neighbours), so the blocks left
-    // at the pass's end are small ones. (In Morton order one block of the dense
-    // side of the 3D tube, 8x a thin side's, could be the last, the others waiting.)
-    std::vector<int64_t> order(nblocks);
-    std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(), [&](int64_t a, int64_t b) { return size_class[a] > size_class[b]; });
+    for (int64_t b = 0; b < nblocks; ++b)
+      for (int64_t t = blocks[b].begin; t < blocks[b].end; ++t)
+        block_R[b] = std::max(block_R[b], cell_max(cells, todo[t], needs, [&](int64_t i) { return first_radius(i); }));
     if (drift) {  // the cells the batches copy, drifted to now
       for (int64_t b = 0; b < nblocks; ++b)
         if (block_R[b] > 0.0) drift->need(cells, blocks[b].lo, blocks[b].hi, block_R[b]);
@@ -374,8 +359,7 @@ struct Solver {
       nb.start_lists(thread_count());
       Scratch s;
 #pragma omp for schedule(dynamic, 1)
-      for (int64_t k = 0; k < nblocks; ++k) {
-        const int64_t b = order[k];
+      for (int64_t b = 0; b < nblocks; ++b) {
         const Block& block = blocks[b];
         const double R = block_R[b];
         if (R == 0.0) continue;
