@@ -199,6 +199,42 @@ def measure(scene: scenes.Scene, threads: int, *, steps: int = 2, repeats: int =
     return out
 
 
+def core_speeds(repeats: int = 3) -> list | None:
+    """Seconds of one fixed piece of work (a 384^2 matrix product and a 16 MB copy, ~5 ms
+    with one BLAS thread) on each core this process may use, the calling thread pinned
+    to each in turn (best of ``repeats``); None where threads cannot be pinned.
+
+    On a shared VM one core can run slower than the other for seconds (another guest
+    on its physical core): a 2-thread window then runs at the slower core's pace while
+    a 1-thread one may run on the faster, and the round's speed-up measures the host.
+    """
+    if not hasattr(os, "sched_getaffinity"):
+        return None
+    import numpy as np
+    allowed = sorted(os.sched_getaffinity(0))
+    a = np.linspace(0.0, 1.0, 384 * 384).reshape(384, 384)
+    src, dst = np.ones(1 << 21), np.empty(1 << 21)
+    out = []
+    try:
+        for cpu in allowed:
+            os.sched_setaffinity(0, {cpu})
+            best = float("inf")
+            for _ in range(repeats):
+                start = time.perf_counter()
+                a @ a
+                np.copyto(dst, src)
+                best = min(best, time.perf_counter() - start)
+            out.append(best)
+    finally:
+        os.sched_setaffinity(0, allowed)
+    return out
+
+
+def core_imbalance(speeds) -> float | None:
+    """Slowest over fastest core's time in one ``core_speeds`` probe (1: balanced)."""
+    return max(speeds) / min(speeds) if speeds and len(speeds) > 1 else None
+
+
 def phase_costs(windows) -> dict:
     """us/update of each engine phase over all ``windows`` (their sum is the mean us/update)."""
     updates = sum(w["particle_updates"] for w in windows)
@@ -214,7 +250,8 @@ def measure_alternated(cases, *, steps: int = 2, rounds: int = 5, warmup: int = 
     each case back to back (the order reversed every other round, so a trend within
     a round does not favour one case), and a ratio is taken within each round.
     Returns one row per case: the summaries of ``measure`` plus ``per_round``, the
-    us/update of each round in order.
+    us/update of each round in order, and ``core_imbalance_per_round``, the slower
+    core's time over the faster's in a ``core_speeds`` probe before each round.
     """
     gc.collect()
     load_before = load_average()
@@ -225,7 +262,9 @@ def measure_alternated(cases, *, steps: int = 2, rounds: int = 5, warmup: int = 
             eng.step(scene.dDelta)
         engines.append(eng)
     windows = [[] for _ in cases]
+    imbalance = []  # each round's core_imbalance, probed before its windows
     for r in range(rounds):
+        imbalance.append(core_imbalance(core_speeds()))
         order = range(len(cases)) if r % 2 == 0 else reversed(range(len(cases)))
         for k in order:
             windows[k].append(time_window(cases[k][0], engines[k], steps))
@@ -235,6 +274,7 @@ def measure_alternated(cases, *, steps: int = 2, rounds: int = 5, warmup: int = 
         row.update({"scene": scene.name, "n": scene.n, "dim": scene.dim, "n_smooth": scene.params["nSmooth"],
                     "threads": threads, "steps_per_repeat": steps, "rounds": rounds, "warmup_steps": warmup,
                     "per_round": [w["us_per_update"] for w in ws], "threads_used": [w["threads_used"] for w in ws],
+                    "core_imbalance_per_round": imbalance,
                     "phase_us_per_update": phase_costs(ws),
                     "load_before": load_before,
                     "load_after": load_average(), "engine_build": engine_build()})

@@ -166,6 +166,11 @@ def evaluate_goals(rows, peers=None, alternated=(), process_pairs=()) -> list:
     speed = statistics.median(paired) if paired else separate
     how = (f"median of {len(paired)} alternated rounds {', '.join(f'{x:.2f}' for x in paired)}; separate processes "
            f"{_g(separate)}" if paired else "separate processes")
+    tube = find(alternated, "sod3d-", 2)
+    imbalance = [x for x in (tube or {}).get("core_imbalance_per_round", []) if x]
+    if paired and imbalance:
+        how += (f"; the slower core's time over the faster's before each round (`core_speeds`): median "
+                f"{statistics.median(imbalance):.2f}, max {max(imbalance):.2f}")
     pair_ratios = [p["ratio"] for p in process_pairs if "ratio" in p]
     if pair_ratios:
         how += (f"; {len(pair_ratios)} pairs of processes back to back: median {statistics.median(pair_ratios):.2f} "

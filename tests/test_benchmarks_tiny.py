@@ -6,6 +6,7 @@ report working, and check the scenes are what the benchmarks say they are.
 from __future__ import annotations
 
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -149,7 +150,8 @@ def test_goals_take_ratios_within_alternated_rounds():
     rows = [_row("sod3d-18432", 1, 4.0), _row("sod3d-18432", 2, 2.5),
             _row("sod1d-900", 1, None, [0.7, 1.3, 0.6, 0.95, 0.8]),
             _row("lattice-16^3-ns32", 1, 5.0), _row("lattice-64^3-ns32", 1, 7.0)]
-    alternated = [_alt("sod3d-18432", 1, 18432, [4.0, 6.0, 8.0]), _alt("sod3d-18432", 2, 18432, [2.0, 3.0, 4.0]),
+    alternated = [_alt("sod3d-18432", 1, 18432, [4.0, 6.0, 8.0]),
+                  dict(_alt("sod3d-18432", 2, 18432, [2.0, 3.0, 4.0]), core_imbalance_per_round=[1.3, 1.05, 1.1]),
                   _alt("lattice-16^3-ns32", 1, 4096, [5.0, 7.0, 9.0]),
                   _alt("lattice-64^3-ns32", 1, 262144, [5.5, 7.7, 9.0])]
     pairs = [{"us_1thread": 4.0, "us_2threads": 2.1, "ratio": 4.0 / 2.1}, {"us_1thread": 5.0, "us_2threads": None},
@@ -159,6 +161,8 @@ def test_goals_take_ratios_within_alternated_rounds():
     assert "separate processes 1.6" in speedup["reference"]
     # The pairs of processes are reported beside the goal (a failed pair left out), not taken for it.
     assert "2 pairs of processes back to back: median 1.95 (1.90, 2.00)" in speedup["reference"]
+    # With the cores' speeds probed before each round, beside it.
+    assert "the faster's before each round (`core_speeds`): median 1.10, max 1.30" in speedup["reference"]
     assert one_d["measured"] == pytest.approx(0.8) and one_d["met"] is True
     assert "median of 5 windows in one process (0.6-1.3)" in one_d["reference"]
     assert flat["measured"] == pytest.approx(0.1) and flat["met"] is True  # rounds 10 %, 10 %, 0 %
@@ -173,6 +177,9 @@ def test_alternated_cases_keep_their_own_thread_counts():
     one, two = et.measure_alternated([(scene, 1), (scene, 2)], steps=1, rounds=2)
     assert len(one["per_round"]) == len(two["per_round"]) == 2
     assert one["threads_used"] == [1, 1] and two["threads_used"] == [2, 2]
+    # The cores were probed before each round (None on a machine of one core).
+    assert len(two["core_imbalance_per_round"]) == 2
+    assert all(x is None or x >= 1.0 for x in two["core_imbalance_per_round"])
     assert one["interactions_per_update"]["median"] == pytest.approx(two["interactions_per_update"]["median"])
     # The phases split the engine's own step time, a little under the wall time around
     # the binding's call: over all rounds they sum to just under the rounds' mean cost.
@@ -180,6 +187,14 @@ def test_alternated_cases_keep_their_own_thread_counts():
         phases = row["phase_us_per_update"]
         assert set(phases) == {"cells", "marking", "density", "forces", "integrate"}
         assert 0.9 * min(row["per_round"]) <= sum(phases.values()) <= max(row["per_round"])
+
+
+def test_core_speeds_pins_each_core_in_turn_and_restores_the_mask():
+    before = os.sched_getaffinity(0)
+    speeds = et.core_speeds(repeats=1)
+    assert os.sched_getaffinity(0) == before
+    assert len(speeds) == len(before) and all(0 < s < 1.0 for s in speeds)
+    assert et.core_imbalance([2.0, 1.0]) == 2.0 and et.core_imbalance([1.0]) is None
 
 
 def test_markdown_has_a_row_per_case(measured):
