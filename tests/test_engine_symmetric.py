@@ -1,8 +1,9 @@
 """The symmetric force pass (cpp/force_blocks.hpp, cpp/forces.cpp): with every particle
 active, each pair is evaluated once, by the particle with the larger support, and its terms
-are added to both, block by block, each after its neighbours of earlier colours. It must give what each particle's own sum
-gives, to round-off, count the same interactions, give the same bits on any number of
-threads, and its serial tail (supports too large for the blocks) must do the same."""
+are added to both, block by block, each after its neighbours of earlier colours. It must
+give what each particle's own sum gives, to round-off, count the same interactions, give
+the same bits on any number of threads, and its serial tail (supports too large for the
+blocks) must do the same."""
 import numpy as np
 import pytest
 
@@ -104,6 +105,8 @@ def test_symmetric_pass_follows_per_particle_pass_through_steps(dim, n, box, ste
     (a, ra), (b, rb) = runs
     # (Later passes may find supports grown too large for enough blocks: per particle then.)
     assert a.raw.symmetric_force_passes >= 2 and b.raw.symmetric_force_passes == 0
+    if box[1] < 1.0:  # (the small 2D run's grid takes three colours at times too)
+        assert a.raw.symmetric_three_colour_passes > 0
     assert max(len(r.rung_histogram) for r in ra) > 1
     assert [r.rung_histogram for r in ra] == [r.rung_histogram for r in rb]
     assert [r.force_interactions for r in ra] == [r.force_interactions for r in rb]
