@@ -141,6 +141,7 @@ PYBIND11_MODULE(_engine, m) {
       .def_readonly("symmetric_three_colour_passes", &Simulation::symmetric_three_colour_passes)
       .def_readonly("symmetric_tail_particles", &Simulation::symmetric_tail_particles)
       .def_readonly("particle_updates", &Simulation::particle_updates)
+      .def_property_readonly("drift_walks", &Simulation::drift_walks)
       .def("force_plan_unordered_conflicts", [](const Simulation& s) { return s.force_blocks().unordered_conflicts(); },
            "ForceBlocks::unordered_conflicts of the symmetric pass's last usable plan (-1: none yet)")
 #define VEC3(name) .def_property_readonly(#name, [](py::object self) { \

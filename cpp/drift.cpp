@@ -117,6 +117,7 @@ void Drift::catch_up_walk(Particles& p, const CellList& cells, int64_t i, double
   cells.cell_coords(cells.cell_of[i], c);
 #pragma omp critical(sph_drift_walk)
   {
+    ++walks;
     cells.cells_near(c, cells.walk(radius), near_);
     for (const CellList::Near& nc : near_) catch_up_cell(p, cells, nc.cell);
   }

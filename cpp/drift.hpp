@@ -42,6 +42,7 @@ class Drift {
   void catch_up_walk(Particles& p, const CellList& cells, int64_t i, double radius);
   // The cells were rebuilt, every particle current (rebuilds catch up first).
   void rebuilt(const CellList& cells) { done_.assign(cells.ncells(), (int32_t)dts_.size()); }
+  int64_t walks = 0;  // catch_up_walk calls that had drifts to replay (for the tests)
 
  private:
   void catch_up_cell(Particles& p, const CellList& cells, int64_t c);

@@ -72,6 +72,7 @@ class Simulation {
   Particles& particles() { return p_; }
   const Config& config() const { return cfg_; }
   const ForceBlocks& force_blocks() const { return force_scratch_.blocks; }  // the symmetric pass's last plan
+  int64_t drift_walks() const { return drift_.walks; }  // lazy drifts replayed for a support grown past its batch
   double time() const { return time_; }
   int64_t steps_done() const { return steps_; }
   int64_t density_interactions = 0, force_interactions = 0, particle_updates = 0;

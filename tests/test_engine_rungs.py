@@ -131,6 +131,8 @@ def test_lazy_drift_gives_the_bits_of_drifting_every_particle(dim, n, box):
     assert max(r.substeps for r in lazy_recs) >= 8
     # Partial substeps with few particles active: most cells are left owing.
     assert sum(r.particle_updates for r in lazy_recs) < 0.5 * n * sum(r.substeps for r in lazy_recs)
+    if dim == 1:  # supports grown past their density batches: walks that catch up the cells they read
+        assert lazy.raw.drift_walks > 0
     for a, b in zip(lazy_recs, eager_recs):
         assert a.rung_histogram == b.rung_histogram and a.particle_updates == b.particle_updates
         assert (a.kinetic, a.thermal) == (b.kinetic, b.thermal)
