@@ -70,6 +70,22 @@ void indices_where(int64_t n, std::vector<uint32_t>& out, Keep keep) {
   for (const auto& part : parts) out.insert(out.end(), part.begin(), part.end());
 }
 
+// counts[b] = how many i < n have bin(i) == b (0 <= bin(i) < nbins), counted in
+// parallel: each thread its own counts, added up at the end.
+template <typename Bin>
+std::vector<int64_t> histogram(int64_t n, int nbins, Bin bin) {
+  std::vector<int64_t> counts(nbins, 0);
+#pragma omp parallel if (n > PARALLEL_MIN)
+  {
+    std::vector<int64_t> mine(nbins, 0);
+#pragma omp for schedule(static) nowait
+    for (int64_t i = 0; i < n; ++i) ++mine[bin(i)];
+#pragma omp critical
+    for (int b = 0; b < nbins; ++b) counts[b] += mine[b];
+  }
+  return counts;
+}
+
 struct Config {
   int dim = 3;                 // iSphDimension
   double box[3] = {1, 1, 1};   // dxPeriod, dyPeriod, dzPeriod (periodic, centred on 0)

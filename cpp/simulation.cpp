@@ -155,28 +155,14 @@ double kth_smallest(int64_t m, int64_t k, Value v) {
   if (!(hi > lo)) return lo;
   constexpr int B = 4096;
   const double scale = B / (hi - lo);
-  auto bucket = [&](double x) { return std::min(B - 1, (int)((x - lo) * scale)); };
-  std::vector<int64_t> count(B, 0);
-#pragma omp parallel
-  {
-    std::vector<int64_t> mine(B, 0);
-#pragma omp for schedule(static) nowait
-    for (int64_t j = 0; j < m; ++j) ++mine[bucket(v(j))];
-#pragma omp critical
-    for (int b = 0; b < B; ++b) count[b] += mine[b];
-  }
+  auto bucket = [&](int64_t j) { return std::min(B - 1, (int)((v(j) - lo) * scale)); };
+  const std::vector<int64_t> count = histogram(m, B, bucket);
   int b = 0;
   while (k >= count[b]) k -= count[b++];
-  std::vector<double> in;  // the bucket's values, in any order
-#pragma omp parallel
-  {
-    std::vector<double> mine;
-#pragma omp for schedule(static) nowait
-    for (int64_t j = 0; j < m; ++j)
-      if (bucket(v(j)) == b) mine.push_back(v(j));
-#pragma omp critical
-    in.insert(in.end(), mine.begin(), mine.end());
-  }
+  std::vector<uint32_t> in_bucket;
+  indices_where(m, in_bucket, [&](int64_t j) { return bucket(j) == b; });
+  std::vector<double> in(in_bucket.size());
+  for (size_t q = 0; q < in.size(); ++q) in[q] = v(in_bucket[q]);
   std::nth_element(in.begin(), in.begin() + k, in.end());
   return in[k];
 }
@@ -607,18 +593,8 @@ StepStats Simulation::step(double dDelta) {
   drift_.clear();  // the last substep was a full one: every particle is current
   ++steps_;
   st.time = time_;
-  int64_t histogram[TICK_BITS + 1] = {};  // (rungs are at most TICK_BITS)
-#pragma omp parallel if (n > PARALLEL_MIN)
-  {
-    int64_t mine[TICK_BITS + 1] = {};
-#pragma omp for schedule(static) nowait
-    for (int64_t i = 0; i < n; ++i) mine[saved_.rung[i]]++;
-#pragma omp critical
-    for (int r = 0; r <= TICK_BITS; ++r) histogram[r] += mine[r];
-  }
-  int rmax = TICK_BITS;
-  while (rmax > 0 && histogram[rmax] == 0) --rmax;
-  st.rung_histogram.assign(histogram, histogram + rmax + 1);
+  st.rung_histogram = histogram(n, TICK_BITS + 1, [&](int64_t i) { return saved_.rung[i]; });  // (rungs <= TICK_BITS)
+  while (st.rung_histogram.size() > 1 && st.rung_histogram.back() == 0) st.rung_histogram.pop_back();
   st.density_interactions = density_interactions - d0;
   st.force_interactions = force_interactions - f0;
   st.particle_updates = particle_updates - u0;
