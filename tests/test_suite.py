@@ -44,6 +44,14 @@ def test_ladder_expands_into_one_case_per_resolution(tmp_path):
     assert [c.ic["resolution"] for c in s.cases] == [80, 160] and {c.group for c in s.cases} == {"l"}
 
 
+def test_ladder_order_is_fitted_to_the_size_of_a_signed_error():
+    """plateau_rho_err falls from -0.11 to -0.03 as N doubles twice: order 0.97, not 'no points'."""
+    recs = [{"group": "noh", "orders": {"plateau_rho_err": 0.5}, "verdict": "pass", "scene": {"resolution": n},
+             "metrics": {"plateau_rho_err": e}} for n, e in ((64, -0.1111), (128, -0.05548), (256, -0.02911))]
+    (fit,) = suite.ladder_orders(recs)
+    assert fit["points"] == 3 and fit["order"] == pytest.approx(0.966, abs=0.005) and fit["verdict"] == "pass"
+
+
 @pytest.mark.parametrize("body, words", [
     ('[[case]]\nname = "a"\nic = { test = "sod", presett = "ci" }\n', "a'.ic.presett: unknown option"),
     ('[[case]]\nname = "a"\nic = { test = "sod" }\nbounds = { L1_rho = "x" }\n', "bounds.L1_rho: 'x' is not a number"),

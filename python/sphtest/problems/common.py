@@ -201,6 +201,10 @@ def run_parameters(*, dim: int, box, gamma: float, units: Units, eta_courant: fl
     }
     if dim != 3:
         values["iSphDimension"] = dim
+    if units.is_dimensionless:
+        # pkdgrav3 without dKpcUnit/dMsolUnit: every conversion 1, k_B/m_H = dGasConst.
+        del values["dKpcUnit"], values["dMsolUnit"]
+        values["dGasConst"] = units.gas_const
     return values
 
 

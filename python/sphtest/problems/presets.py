@@ -106,6 +106,9 @@ def resolve(test: str, preset: str | None = None, *, dim: int | None = None, res
     if merged != p.options:
         changes["options"] = merged
     if dim is not None and dim != p.dim:
+        if dim not in problem.default_resolution:
+            dims = " or ".join(str(d) for d in sorted(problem.default_resolution))
+            raise UserError(f"ic {test}: --dim {dim}: {test} has no {dim}D setup; expected --dim {dims}")
         changes["dim"] = dim
         changes["resolutions"] = (problem.default_resolution[dim],) if resolution is None else (resolution,)
     if resolution is not None:

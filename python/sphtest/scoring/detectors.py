@@ -117,6 +117,12 @@ def min_image(d, box):
     return d
 
 
+def radii(pos, centre, box, dim: int) -> np.ndarray:
+    """Distances of ``pos`` from ``centre`` in the first ``dim`` axes, by the minimum image."""
+    d = min_image(np.asarray(pos)[:, :dim] - np.asarray(centre[:dim]), box)
+    return np.sqrt(np.sum(d * d, axis=1))
+
+
 def used_dimensions(pos, dim=None) -> int:
     """``dim`` if given, else the number of leading coordinates that are not all zero."""
     if dim is not None:

@@ -55,6 +55,31 @@ def info_panel(ax, info: dict, metrics: dict, verdict: str | None) -> None:
     ax.text(0.0, 1.0, text, va="top", ha="left", family="monospace", fontsize=7, transform=ax.transAxes)
 
 
+def binned_panel(ax, x, q, centres, mean, std, line_x, line_q, *, color: str = "tab:orange",
+                 label: str | None = None, points: bool = True) -> None:
+    """A profile panel: the particles (a subset), their binned mean +- spread, the exact line."""
+    ok = np.isfinite(mean)
+    if points:
+        keep = subset(len(x))
+        ax.plot(np.asarray(x)[keep], np.asarray(q)[keep], ",", color="tab:blue", alpha=0.3, rasterized=True)
+    ax.fill_between(centres[ok], (mean - std)[ok], (mean + std)[ok], color=color, alpha=0.25, lw=0)
+    ax.plot(centres[ok], mean[ok], color=color, lw=1.2, label=label or "binned mean")
+    ax.plot(line_x, line_q, color="k", lw=1.0, label="exact")
+
+
+def plane_map(fig, ax, pos, value, label: str, *, order_by_value: bool = False, **scatter) -> None:
+    """Particles in the x-y plane coloured by ``value`` (a subset; the largest on top if asked), a colour bar."""
+    keep = subset(len(pos), seed=1)
+    if order_by_value:
+        keep = keep[np.argsort(np.asarray(value)[keep])]
+    im = ax.scatter(pos[keep, 0], pos[keep, 1], c=np.asarray(value)[keep], s=1.0, cmap="viridis",
+                    rasterized=True, **scatter)
+    fig.colorbar(im, ax=ax, shrink=0.8, label=label)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+
+
 def snapshot_figure(score, path, info: dict, verdict: str | None = None) -> None:
     """The figure of one scored snapshot, drawn by its problem."""
     from .. import problems

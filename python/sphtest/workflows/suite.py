@@ -767,7 +767,8 @@ def ladder_orders(records: list[dict]) -> list[dict]:
         orders = recs[0].get("orders") or {}
         for metric, minimum in orders.items():
             pts = [(r["scene"].get("resolution"), r["metrics"].get(metric)) for r in recs if r["verdict"] != "error"]
-            pts = [(n, e) for n, e in pts if n and e is not None and e > 0]
+            # Bounds are on |value|, and so is the order (a signed error may be negative).
+            pts = [(n, abs(e)) for n, e in pts if n and e is not None and e != 0]
             fit = fit_order([n for n, _ in pts], [e for _, e in pts]) if len(pts) >= 2 else None
             order = fit.order if fit else None
             ok = order is not None and order >= minimum
