@@ -28,7 +28,7 @@ def test_builtin_suites_load_with_bounds_on_every_case():
     smoke = suite.load_suite("smoke")
     kinds = {(c.ic or {}).get("test", "glass") for c in smoke.cases}
     dims = {c.name.split("-")[-1] for c in smoke.cases}
-    assert kinds == {"glass", "sod", "sedov", "square"} and {"1d", "2d", "3d"} <= dims
+    assert kinds == {"glass", "sod", "sedov", "square", "gresho", "noh"} and {"1d", "2d", "3d"} <= dims
     assert all(c.bounds for c in smoke.cases)
 
 
@@ -190,7 +190,7 @@ def test_full_smoke_suite_passes_in_ninety_seconds(tmp_path):
     # Every scene case's compare verdict (preset bounds at its resolution) agrees with the suite's.
     cases = json.loads((tmp_path / "out" / "summary.json").read_text())["cases"]
     verdicts = {r["case"]: r.get("compare_verdict") for r in cases if r["kind"] == "scene"}
-    assert len(verdicts) == 7 and set(verdicts.values()) == {"pass"}, verdicts
+    assert len(verdicts) == 9 and set(verdicts.values()) == {"pass"}, verdicts
 
 
 def test_builtin_name_wins_over_a_folder_of_that_name(tmp_path, monkeypatch):

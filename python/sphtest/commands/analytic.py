@@ -46,10 +46,10 @@ def plot_profile(profile: Profile, path: Path) -> None:
               help="Simulation time in code units; the exact solution is taken at TIME - t0 "
                    "(t0 from the sidecar, 0 without one).")
 @click.option("--dim", type=click.IntRange(1, 3), default=None,
-              help="Sedov geometry: 1 planar, 2 cylindrical, 3 spherical. "
-                   "[default: the sidecar's, else 3; ignored for sod]")
+              help="Sedov and Noh geometry: 1 planar, 2 cylindrical, 3 spherical. "
+                   "[default: the sidecar's, else 3 for sedov, 2 for noh; ignored for sod and gresho]")
 @click.option("--gamma", type=float, default=None,
-              help="Adiabatic index. [default: the sidecar's, else 1.4 for sod, 5/3 for sedov]")
+              help="Adiabatic index. [default: the sidecar's, else 1.4 for sod, 5/3 for the others]")
 @click.option("--ic", "sidecar", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="IC sidecar JSON (written by `sphtest ic`) giving the scene: states, "
                    "interfaces, box, blast energy, t0. [default: the standard problem]")
@@ -62,10 +62,12 @@ def plot_profile(profile: Profile, path: Path) -> None:
 def command(test, time_, dim, gamma, sidecar, points, output, plot):
     """Write the exact TEST profile (sod, sedov, ...) at a given time as CSV.
 
-    Columns: x (sod) or r (sedov), then rho, v, P, u (specific internal energy),
-    all in code units. Without --ic the standard problems: Sod with rho 1 | 0.125,
-    P 1 | 0.1, gamma 1.4, interface at 0 on [-0.5, 0.5]; Sedov with E 1, rho0 1,
-    gamma 5/3, spherical, on r in [0, 1.2 r_s].
+    Columns: x (sod) or r (the others), then rho, v, P, u (specific internal energy),
+    all in code units; v is the radial velocity, for gresho the azimuthal one. Without
+    --ic the standard problems: Sod with rho 1 | 0.125, P 1 | 0.1, gamma 1.4, interface
+    at 0 on [-0.5, 0.5]; Sedov with E 1, rho0 1, gamma 5/3, spherical, on r in
+    [0, 1.2 r_s]; the Gresho vortex (steady) on r in [0, 0.5]; Noh with rho0 1, v0 1,
+    gamma 5/3, cylindrical, on r in [0, 3 r_s].
     """
     t0, data = 0.0, None
     if sidecar is not None:

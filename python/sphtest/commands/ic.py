@@ -45,8 +45,8 @@ def _preset_help() -> str:
               help=f"Named setup (default ci). {_preset_help()}. --list shows what each is.")
 @click.option("--dim", type=click.IntRange(1, 3), default=None, help="Space dimensions (default: the preset's).")
 @click.option("--resolution", type=click.IntRange(min=1), default=None, metavar="N",
-              help="sod: particles along x on the dense (left) side; sedov: particles per axis. "
-                   "Picks one IC from a ladder.")
+              help="sod: particles along x on the dense (left) side; sedov, gresho, noh: particles per "
+                   "axis. Picks one IC from a ladder.")
 @click.option("--inject", type=click.Choice(sedov.INJECTIONS), default=None,
               help="sedov: energy into a ball around the centre or into the one particle nearest it.")
 @click.option("--radius", type=float, default=None, metavar="R",
