@@ -182,3 +182,23 @@ def test_suite_stability_cli_runs_one_case_and_writes_json(tmp_path):
     assert {r["variant"] for r in records} and all(r["ok"] for r in records)
     assert all(r["case"] == "contradiction" for r in records)
     assert any(r["expected"] == "fails" and r["observed"] == "fails" for r in records)
+
+
+def test_noh_wall_heating_without_conductivity_and_its_spread_with_it(tmp_path, glass_cache):
+    """64^2 implosion to t = 0.6: the centre's entropy excess over the plateau against the threshold."""
+    records = run("noh-wall-heating", tmp_path, glass_cache)
+    bare, cond = records["no-conductivity"], records["conductivity"]
+    assert bare["ok"] and cond["ok"]
+    assert bare["value"] > 1.4 * bare["threshold"] and cond["value"] < 0.7 * cond["threshold"]
+    assert bare["also"]["centre_rho_dip"] > cond["also"]["centre_rho_dip"] + 0.1
+    assert (tmp_path / "noh-wall-heating" / "noh-wall-heating.png").read_bytes()[:4] == b"\x89PNG"
+    assert cond["figures"][-1] == "noh-wall-heating/noh-wall-heating.png"
+
+
+@pytest.mark.slow
+def test_gresho_constant_viscosity_damps_the_vortex_balsara_keeps_it(tmp_path, glass_cache):
+    records = run("gresho-viscosity", tmp_path, glass_cache)
+    const, switch = records["alpha-1-constant"], records["balsara"]
+    assert const["ok"] and switch["ok"]
+    assert const["value"] > 1.3 * const["threshold"] and switch["value"] < 0.7 * switch["threshold"]
+    assert const["also"]["L1_vphi_binned"] > 2 * switch["also"]["L1_vphi_binned"]

@@ -47,3 +47,26 @@ def matrix_figure(records: list[dict], path) -> None:
                     f"{_num(r['value'])} / {_num(r['threshold'])}   {r['seconds']:.1f} s")
             ax.text(1.25 + col + 0.48, y + 0.45, text, fontsize=7.5, ha="center", va="center", family="monospace")
     save_png(fig, path)
+
+
+def pair_figure(entries: list, rows: list, path, title: str) -> None:
+    """A case's failing variant beside the one that works: one column per variant, one row per panel.
+
+    ``entries`` are (variant, Score, observed, detector text) in the case's order; ``rows``
+    are drawers ``draw(fig, ax, score)``, one panel each, sharing their y axis along a row.
+    A column's title names the variant, what it gave and the detector's value.
+    """
+    ncol, nrow = len(entries), len(rows)
+    fig = Figure(figsize=(5.2 * ncol, 3.8 * nrow + 0.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    first = [None] * nrow
+    for col, (name, score, observed, text) in enumerate(entries):
+        for row, draw in enumerate(rows):
+            ax = fig.add_subplot(nrow, ncol, row * ncol + col + 1, sharey=first[row])
+            first[row] = first[row] or ax
+            draw(fig, ax, score)
+            if row == 0:
+                colour = {"fails": "tab:red", "passes": "tab:green"}.get(observed, "tab:orange")
+                ax.set_title(f"{name}: {observed}\n{text}", fontsize=9, color=colour)
+    fig.suptitle(title, fontsize=10)
+    save_png(fig, path)

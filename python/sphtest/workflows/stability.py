@@ -23,6 +23,10 @@ case                      variants (expected)                                   
 ``contact-blip``          no conductivity (fails), dSphConductivity 1 (passes)     pressure blip
 ``square``                density-entropy SPH (fails), + dSphConductivity 1        square's edge bulge
                           (passes), the square test at N = 64 to t = 1
+``gresho-viscosity``      constant alpha 1 (fails), Balsara's switch (passes)      vortex kinetic energy
+                                                                                   loss at t = 1
+``noh-wall-heating``      no conductivity (fails), dSphConductivity 1 (passes)     centre entropy excess
+                                                                                   over the plateau's
 ========================  ======================================================  =====================
 
 Every run goes the way a user's does: the IC triple is written with
@@ -58,6 +62,8 @@ from ..io.jsonsafe import plain
 from .report_html import format_cell
 from .stability_report import plain_table, write_reports
 from ..problems import common
+from ..problems.gresho import ic as gresho, presets as gresho_presets
+from ..problems.noh import ic as noh, presets as noh_presets
 from ..problems.sedov import ic as sedov
 from ..problems.sod import ic as sod
 from ..problems.square import ic as square
@@ -118,6 +124,8 @@ class Context:
     threads: int = 0
     quiet: bool = False
     _ics: dict = field(default_factory=dict)
+    # {case: [(variant, Score, observed, detector text)]}: the scored variants a pair figure draws.
+    scored: dict = field(default_factory=dict)
 
     def say(self, line: str) -> None:
         if not self.quiet:
@@ -451,6 +459,62 @@ def run_random_ic(case: Case, variant: Variant, ctx: Context) -> Outcome:
     return Outcome("fails" if noise > case.threshold else "passes", noise, also, {}, figures)
 
 
+# The failures of the problems beyond the thesis: one scene each, run as its problem's
+# preset runs it, scored by its own metrics; the pair figure shows the variants side by side.
+
+def _scored_outcome(case: Case, variant: Variant, ctx: Context, ic, ic_seconds: float, others: tuple,
+                    rows, title: str) -> Outcome:
+    """Run, score the final state, judge ``case.detector`` (a metric) against the threshold;
+    after the case's last variant, draw its variants side by side (``rows``: the problem's panels)."""
+    folder = ctx.folder(case, variant)
+    run = run_variant(ic, folder, variant, ctx)
+    if run.escaped:
+        return runaway_outcome(run)
+    result, figures = scored(run, folder, variant)
+    value = result.metrics.get(case.detector)
+    observed = "error" if value is None else ("fails" if abs(value) > case.threshold else "passes")
+    also = {k: result.metrics.get(k) for k in others}
+    also.update(energy_drift=energy_drift(run), ic_seconds=ic_seconds)
+    entries = ctx.scored.setdefault(case.name, [])
+    entries.append((variant.name, result, observed, f"{case.detector} = {format_cell(value)} "
+                                                    f"(threshold {format_cell(case.threshold)})"))
+    if variant is case.variants[-1] and len(entries) > 1:
+        from .plots_stability import pair_figure
+        path = ctx.out_dir / case.name / f"{case.name}.png"
+        pair_figure(entries, rows, path, title)
+        figures.append(path)
+    return Outcome(observed, value, also, {}, figures)
+
+
+# The Gresho vortex at 64^2 on the problem's CI glass, to t = 1 (its own run, Balsara's switch on).
+GRESHO_RESOLUTION = 64
+
+
+def run_gresho_viscosity(case: Case, variant: Variant, ctx: Context) -> Outcome:
+    """The vortex's kinetic energy loss at t = 1 (score's kinetic_energy_loss), L1(v_phi) beside it."""
+    from ..problems.gresho.figures import pair_rows
+    ic, ic_seconds = ctx.ic(f"gresho-{GRESHO_RESOLUTION}", lambda: gresho.make_gresho(
+        2, GRESHO_RESOLUTION, cache=ctx.cache, glass_options=gresho_presets.CI_GLASS, out_interval=0,
+        preset=f"ci-r{GRESHO_RESOLUTION}"))
+    return _scored_outcome(case, variant, ctx, ic, ic_seconds, ("L1_vphi_binned", "L1_vphi", "vr_rms"),
+                           pair_rows(), f"{case.title}: {GRESHO_RESOLUTION}^2 particles, t = 1")
+
+
+# The 2D Noh implosion at its CI size, 64^2 in [-1, 1)^2, to t = 0.6.
+NOH_RESOLUTION = 64
+
+
+def run_noh_wall_heating(case: Case, variant: Variant, ctx: Context) -> Outcome:
+    """The entropy excess at the centre over the plateau's (score's centre_entropy_excess), the dip beside it."""
+    from ..problems.noh.figures import pair_rows
+    ic, ic_seconds = ctx.ic(f"noh-2d-{NOH_RESOLUTION}", lambda: noh.make_noh(
+        2, NOH_RESOLUTION, cache=ctx.cache, glass_options=noh_presets.PRESETS["ci"].glass, out_interval=0,
+        preset="ci"))
+    return _scored_outcome(case, variant, ctx, ic, ic_seconds,
+                           ("centre_rho_dip", "plateau_rho_err", "shock_radius_err", "L1_rho_radial"),
+                           pair_rows(), f"{case.title}: 2D, {NOH_RESOLUTION}^2 particles, t = 0.6")
+
+
 # pkdgrav3's own time steps (rung step up to twice the criterion, own-sound-speed Courant signal).
 _PKDGRAV_STEPS = {"bSphPkdgravSteps": True}
 
@@ -511,6 +575,23 @@ CASES = (
         Variant("conductivity", "passes", {"dSphConductivity": 1.0},
                 note="Price 2008 conductivity smooths u across the contact; the engine has no pressure-energy SPH"),
     ), run_square, slow=True),
+    # Thresholds: the geometric mean of the two variants' measured values at the case's size
+    # (benchmarks/results/problem_ladders.md): Gresho 64^2 kinetic energy loss 0.59 and 0.225
+    # (32^2: 0.80, 0.36; 128^2: 0.40, 0.14); Noh 64^2 centre entropy excess 3.14 and 1.20
+    # (128^2: 3.37, 1.03; 256^2: 3.48, 0.83).
+    Case("gresho-viscosity", "Constant viscosity in the Gresho-Chan vortex against Balsara's switch",
+         "kinetic_energy_loss", 0.36, (
+             Variant("alpha-1-constant", "fails", {"bSphBalsara": False},
+                     note="dConstAlpha 1, dConstBeta 2 everywhere: the viscosity acts on the shear"),
+             Variant("balsara", "passes", {"bSphBalsara": True},
+                     note="Balsara (1995): the viscosity scaled by |div v| / (|div v| + |curl v|)"),
+         ), run_gresho_viscosity),
+    Case("noh-wall-heating", "Wall heating at the centre of the Noh implosion, with and without conductivity",
+         "centre_entropy_excess", 2.0, (
+             Variant("no-conductivity", "fails", {"dSphConductivity": 0.0}),
+             Variant("conductivity", "passes", {"dSphConductivity": 1.0},
+                     note="Price (2008) artificial conductivity: the start-up heat spreads out of the centre"),
+         ), run_noh_wall_heating),
 )
 CASE_NAMES = tuple(c.name for c in CASES)
 
