@@ -387,16 +387,8 @@ def run_square(case: Case, variant: Variant, ctx: Context) -> Outcome:
     """The square test's edge bulge (score's edge_err), its corners and contact pressure beside it."""
     ic, ic_seconds = ctx.ic(f"square-{SQUARE_RESOLUTION}", lambda: square.make_square(
         2, SQUARE_RESOLUTION, cache=ctx.cache, glass_options=GLASS_OPTIONS[2], preset="stability"))
-    folder = ctx.folder(case, variant)
-    run = run_variant(ic, folder, variant, ctx)
-    if run.escaped:
-        return runaway_outcome(run)
-    result, figures = scored(run, folder, variant)
-    value = result.metrics.get("edge_err")
-    observed = "error" if value is None else ("fails" if abs(value) > case.threshold else "passes")
-    also = {k: result.metrics.get(k) for k in ("corner_rounding", "boundary_dev", "pressure_blip", "v_rms")}
-    also.update(energy_drift=energy_drift(run), ic_seconds=ic_seconds)
-    return Outcome(observed, value, also, {}, figures)
+    return _scored_outcome(case, variant, ctx, ic, ic_seconds,
+                           ("corner_rounding", "boundary_dev", "pressure_blip", "v_rms"))
 
 
 # Pairing: a 12^3 glass relaxed at nSmooth 150 with each kernel (damped, 100 steps).
@@ -463,7 +455,7 @@ def run_random_ic(case: Case, variant: Variant, ctx: Context) -> Outcome:
 # preset runs it, scored by its own metrics; the pair figure shows the variants side by side.
 
 def _scored_outcome(case: Case, variant: Variant, ctx: Context, ic, ic_seconds: float, others: tuple,
-                    rows, title: str) -> Outcome:
+                    rows=None, title: str = "") -> Outcome:
     """Run, score the final state, judge ``case.detector`` (a metric) against the threshold;
     after the case's last variant, draw its variants side by side (``rows``: the problem's panels)."""
     folder = ctx.folder(case, variant)
@@ -478,7 +470,7 @@ def _scored_outcome(case: Case, variant: Variant, ctx: Context, ic, ic_seconds: 
     entries = ctx.scored.setdefault(case.name, [])
     entries.append((variant.name, result, observed, f"{case.detector} = {format_cell(value)} "
                                                     f"(threshold {format_cell(case.threshold)})"))
-    if variant is case.variants[-1] and len(entries) > 1:
+    if rows and variant is case.variants[-1] and len(entries) > 1:
         from .plots_stability import pair_figure
         path = ctx.out_dir / case.name / f"{case.name}.png"
         pair_figure(entries, rows, path, title)
