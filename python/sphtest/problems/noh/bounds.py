@@ -2,8 +2,8 @@
 
 Measured with ``benchmarks/problem_ladders.py`` (results in benchmarks/results/
 problem_ladders.md), one thread, every snapshot (t = 0.1 ... 0.6) of the presets' default
-runs: noh-2d: ci 64 and ladder-2d 32, 64, 128, 256 (r_s 1.8-80 h); noh-3d: ci-3d 32 and
-ladder-3d 24 ... 64. The rule of :mod:`sphtest.scoring.bounds` (the tightest power law in
+runs: noh-2d: ci 64 and ladder-2d 32, 64, 128, 256 (r_s 1.8-80 h). The 3D scenes have no
+bounds yet (their ladder was not run to the end), so compare reports them unbounded. The rule of :mod:`sphtest.scoring.bounds` (the tightest power law in
 the shock radius in post-shock smoothing lengths above every measurable value, times 1.5);
 the comments give the largest |value| measured.
 
