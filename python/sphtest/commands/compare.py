@@ -11,7 +11,7 @@ from pathlib import Path
 import click
 
 from .. import __version__, problems
-from ..io import scene as scenes, tipsy
+from ..io import scene as scenes, snapshots
 from ..scoring import score
 from ..scoring.bounds import bounds_for, preset_bounds
 from ..scoring.judge import judge
@@ -89,6 +89,14 @@ def run_info(snapshot_path: Path, header_time: float) -> dict:
     folder = snapshot_path.parent
     steps, log = folder / f"{run}.steps.jsonl", folder / f"{run}.log"
     info = {"code": "unknown", "wall_seconds": None, "log": None}
+    record = folder / f"{run}.run.json"  # another code run by `sphtest run --code`
+    if record.is_file():
+        try:
+            data = json.loads(record.read_text())
+            info.update(code=str(data["code"]), log=str(record), wall_seconds=(data.get("cost") or {}).get("seconds"))
+            return info
+        except (OSError, ValueError, KeyError, TypeError):
+            pass
     if steps.is_file():
         info.update(code="sphtest", log=str(steps), wall_seconds=_steps_wall_time(steps, header_time))
     elif log.is_file():
@@ -202,7 +210,7 @@ def _figure_info(record: dict) -> dict:
 def compare_snapshot(path: Path, scene: dict, preset: str | None, overrides: dict) -> tuple[dict, object]:
     """Score one snapshot: (JSON record, score.Score)."""
     started = wallclock.perf_counter()
-    snap = tipsy.read(path)
+    snap = snapshots.read(path, scene)
     here = scenes.scene_for_snapshot(snap, scene, path)
     if here["elapsed"] <= 0:
         raise OutsideValidity(f"{path}: at the scene's start time t0; nothing to compare yet")
@@ -299,7 +307,7 @@ def _figures(records: list, results: list, plot_dir: Path) -> None:
                    "else <test>-<dim>d.")
 @click.option("--quiet", is_flag=True, help="Print only failures (no tables).")
 def command(snapshots, sidecar, json_out, maxima, plot_dir, preset, quiet):
-    """Score SNAPSHOT... (Tipsy, from sphtest or another code such as pkdgrav3) against the exact
+    """Score SNAPSHOT... (Tipsy, SWIFT or Gadget-style HDF5, recognised by content) against the exact
     solution of their scene: Sod (exact Riemann solution in the tube's valid window) or Sedov
     (Sedov-Taylor blast). Time = header time - the scene's t0 (code units); temperatures (K) are
     turned into u and P with the sidecar's units, gamma and mean molecular weight.

@@ -20,14 +20,15 @@ def temporary_pattern(targets: str) -> re.Pattern:
 
 
 @contextlib.contextmanager
-def atomic_open(path, mode: str = "wb"):
-    """Open a temporary file next to ``path``; on success rename it over ``path``.
+def atomic_path(path):
+    """A temporary path beside ``path``; on success it is renamed over ``path``.
 
-    On any exception the temporary file is removed and ``path`` is left untouched,
-    so an interrupted write never leaves a half-written file under a real name. A
-    failure of the file system (full, read-only, a folder in the way) is a UserError
-    naming ``path``; a process killed mid-write leaves its temporary behind, which
-    the next writer may clear with :func:`remove_stale`.
+    On any exception the temporary is removed and ``path`` is left untouched, so an
+    interrupted write never leaves a half-written file under a real name. A failure
+    of the file system (full, read-only, a folder in the way) is a UserError naming
+    ``path``; a process killed mid-write leaves its temporary behind, which the next
+    writer may clear with :func:`remove_stale`. For writers that open files by name
+    (h5py); :func:`atomic_open` gives an open file.
     """
     path = Path(path)
     tmp = None
@@ -36,14 +37,12 @@ def atomic_open(path, mode: str = "wb"):
         if path.is_dir():
             raise IsADirectoryError(21, "Is a directory", str(path))
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=_TEMP_SUFFIX, dir=path.parent)
+        os.close(fd)
         # mkstemp makes the file 0600; give it the permissions a plain open() would.
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
-        with os.fdopen(fd, mode) as fh:
-            yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
+        yield Path(tmp)
         os.replace(tmp, path)
     except BaseException as err:
         if tmp is not None:
@@ -52,6 +51,16 @@ def atomic_open(path, mode: str = "wb"):
         if isinstance(err, OSError):
             raise UserError(f"{path}: cannot write: {os_error_reason(err)}") from None
         raise
+
+
+@contextlib.contextmanager
+def atomic_open(path, mode: str = "wb"):
+    """Open a temporary file next to ``path``; on success rename it over ``path`` (see :func:`atomic_path`)."""
+    with atomic_path(path) as tmp:
+        with open(tmp, mode) as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
 
 
 def remove_stale(folder, targets: str) -> list[Path]:

@@ -39,6 +39,8 @@ SIDECAR_SUFFIX = ".json"
 
 # pkdgrav3 names outputs "<achOutName>.<step:05d>"; the run name is what precedes the step.
 _STEP_SUFFIX = re.compile(r"^(?P<run>.+)\.(?P<step>\d+)$")
+# SWIFT and Gadget name them "<basename>_<index>.hdf5" (a split one "<basename>_<index>.<part>.hdf5").
+_HDF5_SUFFIX = re.compile(r"^(?P<run>.+)_(?P<step>\d+)(\.\d+)?\.hdf5$")
 # A snapshot time may sit this far (relative to the scale of t) before t0 (float32 rounding).
 _TIME_SLACK = 1e-9
 
@@ -194,9 +196,9 @@ def scene_for_snapshot(snapshot, scene: dict, path) -> dict:
 
 
 def run_name(snapshot_path) -> str:
-    """The run a snapshot belongs to: ``sod.00010`` -> ``sod``; ``sod_ic.tipsy`` -> ``sod_ic``."""
+    """The run a snapshot belongs to: ``sod.00010`` and ``sod_0001.hdf5`` -> ``sod``; ``sod_ic.tipsy`` -> ``sod_ic``."""
     name = Path(snapshot_path).name
-    match = _STEP_SUFFIX.match(name)
+    match = _STEP_SUFFIX.match(name) or _HDF5_SUFFIX.match(name)
     if match:
         return match["run"]
     return Path(name).stem if "." in name else name
