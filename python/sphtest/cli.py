@@ -32,6 +32,7 @@ _COMMANDS = [
     "suite",
     "sweep",
     "chart",
+    "codes",
 ]
 
 

@@ -25,8 +25,23 @@ from ..errors import UserError
 @click.option("--restart", is_flag=True, help="Continue from the newest checkpoint ({achOutName}.chk.npz).")
 @click.option("--engine", "engine_cmd", default=None, metavar="'CMD {par}'",
               help="Run another code instead, e.g. --engine '/path/pkdgrav3 {par}'; {par} is the parameter file.")
+@click.option("--code", "code", default="builtin", show_default=True, metavar="NAME",
+              help="The code to run it on: builtin (sphtest's engine), pkdgrav3, swift, pysph "
+                   "(`sphtest codes` lists what is found).")
+@click.option("--code-path", "code_paths", multiple=True, metavar="BIN",
+              help="The code's binary (pysph: a Python with PySPH), or a folder of binaries; repeatable. "
+                   "Default: $SPHTEST_<CODE>, the config file, PATH.")
+@click.option("--budget", type=float, default=None, metavar="SECONDS",
+              help="Another code's wall-clock budget: stopped and recorded as a hang after it [default: none].")
+@click.option("--stall", type=float, default=300.0, show_default=True, metavar="SECONDS",
+              help="Another code is stopped as a hang after this long without a new output, log line or snapshot.")
+@click.option("--code-option", "code_options", multiple=True, metavar="NAME=VALUE",
+              help="A driver's own option (repeatable), e.g. pkdgrav3's softening=file (see docs/codes/).")
+@click.option("--ic", "sidecar", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="The IC's sidecar for another code [default: <achInFile stem>.json].")
 @click.option("--quiet", "-q", is_flag=True, help="No progress lines (for CI).")
-def command(parfile, overrides, sets, dialect, threads, restart, engine_cmd, quiet):
+def command(parfile, overrides, sets, dialect, threads, restart, engine_cmd, code, code_paths, budget, stall,
+            code_options, sidecar, quiet):
     """Run PARFILE (pkdgrav3 style) and write Tipsy snapshots and a log.
 
     Snapshots are {achOutName}.{step:05d} every iOutInterval steps and at the end,
@@ -40,12 +55,25 @@ def command(parfile, overrides, sets, dialect, threads, restart, engine_cmd, qui
     the IC changed. A run holds the output folder's .lockfile (pkdgrav3's):
     a second run into the folder is refused while it lives, and a lockfile left
     by a killed run refuses a new one unless bOverwrite = 1 or --restart.
+
+    --code NAME runs it on another SPH code instead: the driver writes the IC and
+    parameters in the code's formats beside the outputs, runs it in its own process
+    group under --budget and --stall, and writes {achOutName}.run.json (code,
+    binary, version, build options, which settings had no equivalent, the end:
+    ok, crash, hang or not_applicable, the last log lines, the snapshots, the cost).
+    Exit status 0 (ok), 4 (hang), 5 (crash), 6 (not applicable: the reason is printed).
     """
     tokens = list(overrides)
     for item in sets:
         tokens += ["--set", item]
     if engine_cmd:
+        if code not in ("builtin", "sphtest"):
+            raise UserError(f"--engine and --code {code}: both name the code to run; expected one of them")
         sys.exit(run_external(engine_cmd, parfile, tokens, quiet))
+    from .. import codes
+
+    if not codes.is_builtin(code):
+        sys.exit(run_code(code, parfile, tokens, code_paths, threads, budget, stall, code_options, sidecar, quiet))
     from ..codes import builtin
 
     say = None if quiet else (lambda line: click.echo(line, err=True))
@@ -56,6 +84,23 @@ def command(parfile, overrides, sets, dialect, threads, restart, engine_cmd, qui
         click.echo(f"{result.steps_done} steps, {len(result.snapshots)} snapshots, "
                    f"{result.wall_seconds:.1f} s", err=True)
     sys.exit(result.exit_code)
+
+
+def run_code(name, parfile, tokens, code_paths, threads, budget, stall, code_options, sidecar, quiet) -> int:
+    """Run on another code through its driver; the exit status says how it ended."""
+    from .. import codes
+    from ..codes import external
+
+    driver = codes.get(name).DRIVER
+    progress = None if quiet else (lambda line: click.echo(line, err=True))
+    record = external.run_code(driver, parfile, tokens, code_paths=code_paths, threads=threads, budget=budget,
+                               stall=stall, sidecar=sidecar, options=external.parse_options(code_options),
+                               progress=progress)
+    if record["status"] != "ok":
+        lines = "\n".join("  " + ln for ln in record["last_lines"][-5:])
+        click.echo(f"sphtest: {name}: {record['status']}: {record['reason']}" + (f"\n{lines}" if lines else ""),
+                   err=True)
+    return external.EXIT_CODES[record["status"]]
 
 
 def run_external(template: str, parfile: Path, tokens: list, quiet: bool) -> int:
