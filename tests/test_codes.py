@@ -20,7 +20,8 @@ def sod_prefix(tmp_path_factory):
 
 def test_a_run_folder_from_an_ic_runs_by_command_and_in_process_alike(sod_prefix, tmp_path):
     driver = codes.get("sphtest")
-    assert driver.describe()["code"] == "sphtest" and codes.names() == ("sphtest",)
+    assert driver.describe()["code"] == "sphtest" and codes.names()[0] == "sphtest"
+    assert codes.get("builtin") is driver
     parfile = driver.prepare(sod_prefix, tmp_path / "a", {"nSteps": 3, "iOutInterval": 2})
     assert parfile == tmp_path / "a" / "tube.par" and (tmp_path / "a" / "tube.tipsy").is_file()
     done = subprocess.run(driver.command(parfile.name, threads=1), cwd=parfile.parent, env=sphtest_env(),
@@ -45,5 +46,5 @@ def test_a_run_folder_from_an_ic_runs_by_command_and_in_process_alike(sod_prefix
 
 
 def test_an_unknown_code_is_one_line():
-    with pytest.raises(UserError, match="code 'gadget' is unknown; expected one of sphtest"):
-        codes.get("gadget")
+    with pytest.raises(UserError, match="--code gasoline: unknown code; expected one of sphtest, pkdgrav3, swift"):
+        codes.get("gasoline")

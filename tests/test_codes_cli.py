@@ -23,6 +23,7 @@ def test_codes_lists_every_driver_with_the_binaries_and_build_options(tmp_path, 
     fake_code(bins, "pkdgrav3")
     config = tmp_path / "codes.toml"
     config.write_text(f'[pysph]\npath = "{fake_code(tmp_path / "py", "pysph", "python")}"\n')
+    monkeypatch.delenv("SPHTEST_PYSPH", raising=False)
     monkeypatch.setenv("SPHTEST_SWIFT", str(bins))
     monkeypatch.setenv("SPHTEST_PKDGRAV3", str(bins / "pkdgrav3"))
     monkeypatch.setenv("SPHTEST_CODES_CONFIG", str(config))
@@ -30,7 +31,7 @@ def test_codes_lists_every_driver_with_the_binaries_and_build_options(tmp_path, 
     code, out, _ = _codes(capsys, "--json")
     assert code == 0
     found = {c["code"]: c for c in json.loads(out)["codes"]}
-    assert list(found) == ["builtin", "pkdgrav3", "swift", "pysph", "gadget"]
+    assert list(found) == ["sphtest", "pkdgrav3", "swift", "pysph", "gadget"]
     swifts = found["swift"]["binaries"]
     assert [b["path"].rsplit("/", 1)[1] for b in swifts] == ["swift-1d", "swift-3d"]
     assert swifts[1]["build"]["dimension"] == 3 and swifts[1]["build"]["adiabatic_index"] == "5/3"
@@ -54,7 +55,7 @@ def test_a_binary_that_does_not_answer_is_listed_with_its_problem(tmp_path, monk
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["run", "x.par", "--code", "nosuch"], "--code nosuch: unknown code; expected one of builtin, pkdgrav3"),
+    (["run", "x.par", "--code", "nosuch"], "--code nosuch: unknown code; expected one of sphtest, pkdgrav3"),
     (["run", "x.par", "--code", "swift", "--engine", "cat {par}"], "--engine and --code swift: both name"),
     (["run", "x.par", "--code", "gadget"], "--code gadget: Gadget-style HDF5 reader (Gadget-4, GIZMO, AREPO) reads "
                                            "snapshots only"),

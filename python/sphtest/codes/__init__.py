@@ -57,5 +57,5 @@ def get(name: str):
     """The driver module of code ``name``; a one-line error lists the codes."""
     name = canonical(name)
     if name not in _DRIVERS:
-        raise UserError(f"code {name!r} is unknown; expected one of {', '.join(_DRIVERS)} (or builtin)")
+        raise UserError(f"--code {name}: unknown code; expected one of {', '.join(_DRIVERS)} (or builtin)")
     return importlib.import_module(f".{_DRIVERS[name]}", __name__)

@@ -228,15 +228,15 @@ class Driver:
         return [str(path)]
 
     def locations(self, explicit=()) -> list[tuple[str, str]]:
-        """(path, source) of every candidate, in the order they are tried."""
+        """(path, source) of every candidate, in the order they are tried (``explicit`` alone when given)."""
         out = []
-        for entry in explicit:
+        for entry in explicit:  # given: only these
             out += [(p, "--code-path") for p in self.expand(entry)]
-        for entry in filter(None, os.environ.get(self.env_var, "").split(os.pathsep)):
-            out += [(p, self.env_var) for p in self.expand(entry)]
-        for entry in config_paths(self.name):
-            out += [(p, f"config {config_path()}") for p in self.expand(entry)]
         if not explicit:
+            for entry in filter(None, os.environ.get(self.env_var, "").split(os.pathsep)):
+                out += [(p, self.env_var) for p in self.expand(entry)]
+            for entry in config_paths(self.name):
+                out += [(p, f"config {config_path()}") for p in self.expand(entry)]
             for name in self.executables:
                 found = shutil.which(name)
                 if found:
@@ -319,6 +319,60 @@ class Driver:
 
     def cost(self, run: RunInput, folder: Path) -> Cost:
         return Cost()
+
+    # -- the module interface of sphtest.codes (codes/__init__.py): a run folder from an IC
+    # triple, started as `sphtest run PARFILE --code NAME`, read back through its run record
+    def describe_code(self) -> dict:
+        """``{"code", "version", "build"}`` of the first usable binary found (``problem`` when none is)."""
+        found = self.find()
+        usable = [b for b in found if b.problem is None]
+        if not usable:
+            why = found[0].problem if found else f"no binary found ({self.env_var}, config, PATH)"
+            return {"code": self.name, "version": None, "build": {}, "problem": why}
+        return {"code": self.name, "version": usable[0].version, "build": usable[0].build, "binary": usable[0].path}
+
+    def prepare_folder(self, prefix, folder, parameters: dict | None = None) -> Path:
+        """The built-in engine's run folder (the IC and its .par, ``parameters`` on top); the code's files
+        are written beside them when the run starts."""
+        from . import builtin
+
+        return builtin.prepare(prefix, folder, parameters)
+
+    def command_for(self, parfile, threads: int = 0) -> list[str]:
+        """``sphtest run PARFILE --code NAME``: the code prepared, run watched and recorded."""
+        import sys
+
+        if not self.runs:
+            raise UserError(f"{self.name}: {self.title} reads snapshots only; there is nothing to run")
+        return [sys.executable, "-m", "sphtest.cli", "run", str(parfile), "--code", self.name, "--threads",
+                str(threads), "--quiet"]
+
+    def recorded_snapshots(self, folder, outname: str) -> dict:
+        """``{step: path}`` from the run record (none before a run)."""
+        from .external import read_record
+
+        record = read_record(Path(folder), outname) or {}
+        return {int(s["step"]): Path(folder) / s["file"] for s in record.get("snapshots", [])}
+
+    def read_beside_its_sidecar(self, path):
+        """A snapshot of this code in sphtest's units, with the scene of the sidecar found beside it."""
+        from ..io import scene as scenes
+
+        return self.read_snapshot(path, scenes.load_scene(scenes.find_sidecar(path)))
+
+    def recorded_cost(self, folder, outname: str) -> dict:
+        """The suite's cost keys from the run record (None where the code's logs do not say)."""
+        from .external import read_record
+
+        cost = (read_record(Path(folder), outname) or {}).get("cost") or {}
+        return {"particle_steps": cost.get("particle_updates"), "density_interactions": None,
+                "force_interactions": None, "neighbour_interactions": None, "steps": cost.get("steps"),
+                "engine_seconds": cost.get("seconds")}
+
+    def interface(self) -> tuple:
+        """(describe, prepare, command, snapshots, read_snapshot, cost) as module functions."""
+        return (self.describe_code, self.prepare_folder, self.command_for, self.recorded_snapshots,
+                self.read_beside_its_sidecar, self.recorded_cost)
 
 
 def run_help(argv: list, timeout: float = DESCRIBE_TIMEOUT) -> tuple[int | None, str]:

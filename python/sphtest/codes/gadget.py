@@ -32,3 +32,6 @@ class Gadget(base.Driver):
 
 
 DRIVER = Gadget()
+NAME = DRIVER.name
+# The module interface every driver has (sphtest.codes).
+describe, prepare, command, snapshots, read_snapshot, cost = DRIVER.interface()

@@ -172,3 +172,6 @@ def log_cost(timing: Path, stdout: Path) -> base.Cost:
 
 
 DRIVER = Pkdgrav3()
+NAME = DRIVER.name
+# The module interface every driver has (sphtest.codes).
+describe, prepare, command, snapshots, read_snapshot, cost = DRIVER.interface()

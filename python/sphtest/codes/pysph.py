@@ -177,3 +177,6 @@ class PySPH(base.Driver):
 
 
 DRIVER = PySPH()
+NAME = DRIVER.name
+# The module interface every driver has (sphtest.codes).
+describe, prepare, command, snapshots, read_snapshot, cost = DRIVER.interface()

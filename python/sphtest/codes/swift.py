@@ -70,10 +70,18 @@ def resolution_eta(n_smooth: float, dim: int, kernel_gamma: float) -> float:
     return (n_smooth / volume) ** (1.0 / dim) / kernel_gamma
 
 
-def output_steps(run: base.RunInput) -> list[int]:
-    """sphtest's output steps; SWIFT's output list needs two times, so a lone one gets t0 before it."""
-    steps = run.output_steps()
-    return steps if len(steps) >= 2 else [0, *steps]
+def output_times(run: base.RunInput) -> list[float]:
+    """The times of sphtest's output steps, as SWIFT's output list takes them.
+
+    SWIFT wants two or more times, the first after time_begin and before time_end (a
+    first one at time_end makes it refuse the run), so a lone output at the end gets
+    step 1 before it (half a step when there is only one).
+    """
+    times = [run.time_of(s) for s in run.output_steps() if s > 0]
+    if len(times) < 2:
+        extra = run.time_of(1) if run.n_steps > 1 else run.t0 + 0.5 * run.delta
+        times = [extra, *times] if times else [extra, run.t_end]
+    return times
 
 
 class Swift(base.Driver):
@@ -115,6 +123,8 @@ class Swift(base.Driver):
             return f"SWIFT has no {kernel} kernel in {run.dim}D"
         if run.values.get("bDoGravity"):
             return "bDoGravity = 1: the driver runs SWIFT's hydrodynamics only"
+        if run.n_steps == 0:
+            return "nSteps = 0 (a density pass only): SWIFT runs from time_begin to a later time_end"
         return None
 
     # -- preparing the run folder
@@ -186,7 +196,7 @@ class Swift(base.Driver):
         row("dDelta", "TimeIntegration:dt_max", dt_max, "SWIFT's steps are powers of 2 of (time_end - time_begin)")
         row("iMaxRung", "TimeIntegration:dt_min", dt_min)
         row("nSteps", "TimeIntegration:time_end", run.t_end)
-        row("iOutInterval", "Snapshots:output_list", [run.time_of(s) for s in output_steps(run)])
+        row("iOutInterval", "Snapshots:output_list", output_times(run))
         units = Units.from_dict(run.scene["units"])
         cgs = hdf5.scene_cgs(units)
         row("dKpcUnit", "InternalUnitSystem", cgs, "the IC's Units group holds the same, so SWIFT's units are "
@@ -234,7 +244,7 @@ class Swift(base.Driver):
         ic = folder / f"{run.outname}_ic.hdf5"
         hdf5.write_ic(ic, snap, run.scene, flavour="swift", kernel_gamma_value=kgamma)
         outputs = folder / f"{run.outname}_outputs.txt"
-        write_text(outputs, "# Time\n" + "".join(f"{run.time_of(s)!r}\n" for s in output_steps(run)))
+        write_text(outputs, "# Time\n" + "".join(f"{t!r}\n" for t in output_times(run)))
         yml = folder / f"{run.outname}.yml"
         write_text(yml, yaml_text(sections, f"SWIFT parameters written by sphtest from {run.parfile.name}"))
         argv = [binary.path, "--hydro", f"--threads={max(1, run.threads)}", *flags, yml.name]
@@ -246,7 +256,7 @@ class Swift(base.Driver):
     def snapshots(self, run: base.RunInput, folder: Path) -> list[base.SnapshotRef]:
         """``<basename>_NNNN.hdf5`` matched to sphtest's steps by their header time."""
         h5py = hdf5.h5py_module()
-        steps = output_steps(run)
+        steps = sorted(set(run.output_steps()) | {1})
         found = []
         for path in sorted(folder.glob(f"{run.outname}_[0-9][0-9][0-9][0-9].hdf5")):
             with h5py.File(path, "r") as f:
@@ -301,3 +311,6 @@ def yaml_text(sections: dict, comment: str) -> str:
 
 
 DRIVER = Swift()
+NAME = DRIVER.name
+# The module interface every driver has (sphtest.codes).
+describe, prepare, command, snapshots, read_snapshot, cost = DRIVER.interface()

@@ -35,6 +35,20 @@ def _parse_max(items) -> dict:
               help="Bound |metric| <= VALUE in every case (over the suite's bound); repeatable.")
 @click.option("--engine", default=None, metavar="'CMD {par}'",
               help="Run the cases on another code: passed to `sphtest run --engine`.")
+@click.option("--code", default="builtin", show_default=True, metavar="NAME",
+              help="Run every case on this code: builtin, pkdgrav3, swift, pysph (see `sphtest codes`).")
+@click.option("--code-path", "code_paths", multiple=True, metavar="BIN",
+              help="The code's binary or a folder of binaries (repeatable) [default: $SPHTEST_<CODE>, config, PATH].")
+@click.option("--budget", type=float, default=None, metavar="SECONDS",
+              help="Wall-clock budget of each case's run on another code [default: the built-in engine's run of "
+                   "the case (from --reference) x the code's typical slowdown x 10, at least 120 s].")
+@click.option("--stall", type=float, default=300.0, show_default=True, metavar="SECONDS",
+              help="Stop another code's run as a hang after this long without new output, log line or snapshot.")
+@click.option("--code-option", "code_options", multiple=True, metavar="NAME=VALUE",
+              help="A driver's own option for every case (repeatable), e.g. pkdgrav3's softening=file.")
+@click.option("--reference", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="A built-in engine's results folder of the same suite, for the budgets [default: "
+                   "sphtest-results/<suite> beside the output when it exists].")
 @click.option("--threads", type=int, default=None,
               help="Engine threads per case [default: the suite's, else all cores / --jobs; "
                    "jobs x threads cut to the cores unless both are given].")
@@ -45,7 +59,8 @@ def _parse_max(items) -> dict:
 @click.option("--quiet", "-q", is_flag=True, help="Only the summary table (for CI).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Also write the case records (stability: case x variant) to this file.")
-def command(name, out_dir, cases, maxes, engine, threads, jobs, cache, list_only, quiet, json_path):
+def command(name, out_dir, cases, maxes, engine, code, code_paths, budget, stall, code_options, reference,
+            threads, jobs, cache, list_only, quiet, json_path):
     """Run the suite NAME (built in: smoke, convergence, thesis, stability) or FILE.toml end to end.
 
     A suite of kind `stability` (the built-in `stability`) is different: each case
@@ -64,6 +79,13 @@ def command(name, out_dir, cases, maxes, engine, threads, jobs, cache, list_only
     Exit status 0 when every bound holds, 1 when one fails, 3 when a stage failed
     (the case's verdict is then `error` with the stage's last stderr line).
 
+    --code NAME runs every case on another SPH code (ICs and scoring stay sphtest's):
+    a case the code cannot run is `not applicable` with the reason (not a failure); a
+    run stopped by its --budget or --stall watch is a `hang`, a non-zero exit a
+    `crash` (both fail the case, with the code's last lines; neither stops the suite).
+    Results go to sphtest-results/<suite>-<code>; results.csv carries the code, its
+    version and build options, and the cost by the code's own logs.
+
     `sphtest suite smoke` takes about a minute on 2 cores and needs nothing prepared.
     """
     from ..workflows import suite as suite_mod
@@ -79,9 +101,28 @@ def command(name, out_dir, cases, maxes, engine, threads, jobs, cache, list_only
         for case in suite.cases:
             click.echo(f"{case.name:24s} {case.description}")
         return 0
-    out_dir = out_dir or Path("sphtest-results") / suite.name
+    from .. import codes
+    from ..workflows import suite_codes
+
+    code = codes.canonical(code)
+    driver = codes.get(code)  # an unknown name is refused before anything runs
+    external = not codes.is_builtin(code)
+    if external and not driver.DRIVER.runs:
+        raise UserError(f"--code {code}: {driver.DRIVER.title} reads snapshots only; expected a code sphtest runs "
+                        f"({', '.join(n for n in codes.names() if n != code)})")
+    if engine and external:
+        raise UserError(f"--engine and --code {code}: both name the code to run; expected one of them")
+    out_dir = out_dir or Path("sphtest-results") / (f"{suite.name}-{code}" if external else suite.name)
+    reference_seconds = {}
+    if external:
+        reference_seconds = suite_codes.reference_seconds(reference or out_dir.parent / suite.name)
+        if reference and not reference_seconds:
+            raise UserError(f"--reference {reference}: no summary.json of a built-in engine's run; expected the "
+                            f"results folder of `sphtest suite {suite.name}`")
     options = suite_mod.ChainOptions(cache=str(cache or suite_mod.default_cache(out_dir)),
-                                     engine=engine, max_bounds=_parse_max(maxes), quiet=quiet)
+                                     engine=engine, max_bounds=_parse_max(maxes), quiet=quiet, code=code,
+                                     code_paths=tuple(str(p) for p in code_paths), budget=budget, stall=stall,
+                                     reference=reference_seconds, code_options=tuple(code_options))
     summary = suite_mod.run_suite(suite, out_dir, options, only=list(cases) or None, jobs=jobs, threads=threads)
     if json_path is not None:
         write_text(json_path, json.dumps(summary["cases"], indent=1, default=str) + "\n")

@@ -21,7 +21,7 @@ from ..io.files import read_text
 OUTPUT_COLUMNS = {"point", "case", "verdict", "error", "test", "n_particles", "time", "folder",
                   "wall_seconds", "cpu_seconds", "particle_steps", "density_interactions", "force_interactions",
                   "neighbour_interactions", "peak_rss_mb", "steps", "engine_seconds", "total_wall_seconds",
-                  "total_cpu_seconds"}
+                  "total_cpu_seconds", "seconds_per_update", "code", "code_version", "code_build"}
 # Columns that say how finely a scene is resolved (the x axis of a convergence fit).
 RESOLUTION_COLUMNS = ("resolution", "ic.resolution", "n_particles")
 

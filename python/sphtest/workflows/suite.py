@@ -57,13 +57,14 @@ from importlib import resources
 from pathlib import Path
 
 from .. import __version__, problems
-from ..codes import builtin
+from .. import codes
 from ..engine.threads import available_cores, fit_jobs
 from ..io.files import read_text
 from ..errors import UserError
 from ..glass.quality import QUALITY_METRICS
 from ..io.atomic import link_or_copy, write_text
 from ..scoring.judge import judge
+from . import suite_codes
 
 try:  # Python 3.11+
     import tomllib
@@ -81,8 +82,8 @@ COMPARE_KEYS = ("preset", "snapshots", "plot")
 IC_PREFIX = "sim"
 IC_SUFFIXES = (".tipsy", ".par", ".json")
 COST_COLUMNS = ("wall_seconds", "cpu_seconds", "particle_steps", "density_interactions", "force_interactions",
-                "neighbour_interactions", "peak_rss_mb", "steps", "engine_seconds", "total_wall_seconds",
-                "total_cpu_seconds")
+                "neighbour_interactions", "peak_rss_mb", "steps", "engine_seconds", "seconds_per_update",
+                "total_wall_seconds", "total_cpu_seconds")
 
 
 # ----------------------------------------------------------------------------- cases
@@ -367,6 +368,12 @@ class ChainOptions:
     max_bounds: dict = field(default_factory=dict)
     quiet: bool = False
     timeout: float | None = None
+    code: str = "sphtest"           # the code every case runs on (sphtest.codes)
+    code_paths: tuple = ()          # its binaries (--code-path)
+    budget: float | None = None     # wall-clock budget of another code's run, seconds
+    stall: float | None = None      # no-progress watch of another code's run, seconds
+    reference: dict = field(default_factory=dict)   # {case: the built-in engine's run seconds}
+    code_options: tuple = ()        # NAME=VALUE options of the driver (--code-option)
 
 
 def _load_prctl():
@@ -575,6 +582,9 @@ class CaseRun:
         # What the verbs' --threads get: 0 (by the particle count, OMP_NUM_THREADS = self.threads) or the count.
         self.thread_arg = 0 if case.threads is None and options.threads_ceiling else self.threads
         self.stages: dict[str, StageResult] = {}
+        self.external = suite_codes.is_external(options)
+        self.driver = codes.get(options.code if self.external else "sphtest")
+        self.run_record = None   # another code's <out>.run.json
         self.record = {"case": case.name, "kind": case.kind, "group": case.group, "description": case.description,
                        "parameters": case.parameters(), "n_particles": None,
                        "scene": {k: v for k, v in (case.ic or {}).items() if k in ("test", "dim", "resolution")},
@@ -617,8 +627,12 @@ class CaseRun:
                 "peak_rss_mb": run.max_rss_mb if run else None,
                 "total_wall_seconds": sum(s.wall_seconds for s in stages.values()),
                 "total_cpu_seconds": sum(s.cpu_seconds for s in stages.values())}
-        cost.update(builtin.cost(self.dir, IC_PREFIX) if run else {})
+        cost.update(self.driver.cost(self.dir, IC_PREFIX) if run else {})
+        if self.run_record is not None:
+            cost.update(suite_codes.cost_columns(self.run_record))
+        cost["seconds_per_update"] = suite_codes.seconds_per_update(cost)
         record["cost"] = cost
+        record["code"] = suite_codes.code_columns(self.run_record, self.options.code, self.external)
         record["files"] = sorted(str(p.relative_to(self.dir)) for p in self.dir.rglob("*")
                                  if p.is_file() and p.suffix in (".png", ".json", ".csv", ".out", ".err", ".par",
                                                                   ".log", ".jsonl"))
@@ -628,6 +642,9 @@ class CaseRun:
     # -- the stages ---------------------------------------------------------------------
     def glass(self) -> None:
         """A glass case: relax (cached), then the bounds on the glass's quality."""
+        if self.external:
+            suite_codes.not_applicable(self.record, f"a glass case relaxes with sphtest's own engine; "
+                                                    f"--code {self.options.code} does not apply")
         recipe = dict(self.case.relax)
         args = ["relax"]
         for key, value in recipe.items():
@@ -675,10 +692,24 @@ class CaseRun:
     def run(self, parfile: Path, set_args: list) -> list[Path]:
         """`sphtest run` (on the built-in engine or ``--engine``); the snapshots to compare."""
         run_args = ["run", parfile, *set_args, "--quiet"]
-        run_args += ["--engine", self.options.engine] if self.options.engine else ["--threads", self.thread_arg]
-        before = set(builtin.snapshots(self.dir, IC_PREFIX))
-        self.stage("run", sphtest_argv(*run_args))
-        snaps = builtin.snapshots(self.dir, IC_PREFIX)
+        if self.options.engine:
+            run_args += ["--engine", self.options.engine]
+        elif self.external:
+            run_args += suite_codes.run_arguments(self.options, self.case.name, self.threads)
+        else:
+            run_args += ["--threads", self.thread_arg]
+        before = set(self.driver.snapshots(self.dir, IC_PREFIX))
+        res = self.stage("run", sphtest_argv(*run_args), check=not self.external)
+        if self.external:  # how the code's run ended is in its run record, not in the exit status
+            from ..codes import external
+
+            self.run_record = external.read_record(self.dir, IC_PREFIX)
+            if self.run_record is None:
+                raise StageFailed(res.error or "run: wrote no run record")
+            _progress(self.options, self.case, f"{self.options.code}: {self.run_record['status']} "
+                                               f"{self.run_record.get('reason', '')}".rstrip())
+            suite_codes.apply_outcome(self.record, self.run_record)
+        snaps = self.driver.snapshots(self.dir, IC_PREFIX)
         if not snaps:
             raise StageFailed("run: wrote no snapshots")
         which = self.case.compare.get("snapshots", "last")
@@ -749,6 +780,8 @@ def run_case(case: Case, case_dir, options: ChainOptions) -> dict:
         chain.glass() if case.kind == "glass" else chain.scene_chain()
     except StageFailed as failed:
         return chain.finish(str(failed))
+    except suite_codes.RunEnded:  # not applicable, hang, crash: the verdict is set, the suite goes on
+        pass
     return chain.finish()
 
 
@@ -766,7 +799,8 @@ def ladder_orders(records: list[dict]) -> list[dict]:
     for group, recs in groups.items():
         orders = recs[0].get("orders") or {}
         for metric, minimum in orders.items():
-            pts = [(r["scene"].get("resolution"), r["metrics"].get(metric)) for r in recs if r["verdict"] != "error"]
+            pts = [(r["scene"].get("resolution"), r["metrics"].get(metric)) for r in recs
+                   if r["verdict"] in ("pass", "fail")]
             # Bounds are on |value|, and so is the order (a signed error may be negative).
             pts = [(n, abs(e)) for n, e in pts if n and e is not None and e != 0]
             fit = fit_order([n for n, _ in pts], [e for _, e in pts]) if len(pts) >= 2 else None
@@ -845,11 +879,12 @@ def run_suite(suite: Suite, out_dir, options: ChainOptions, only: list[str] | No
     verdict = "pass"
     if any(r["verdict"] == "error" for r in records):
         verdict = "error"
-    elif any(r["verdict"] == "fail" for r in records) or any(o["verdict"] == "fail" for o in orders):
+    elif any(r["verdict"] in ("fail", "hang", "crash") for r in records) or any(o["verdict"] == "fail" for o in orders):
         verdict = "fail"
     summary = {"suite": suite.name, "description": suite.description, "path": suite.path, "version": __version__,
                "verdict": verdict, "wall_seconds": time.perf_counter() - start, "engine": options.engine or "sphtest",
-               "jobs": jobs, "threads": threads, "max_bounds": options.max_bounds, "cases": records, "orders": orders}
+               "code": options.code, "jobs": jobs, "threads": threads, "max_bounds": options.max_bounds,
+               "cases": records, "orders": orders}
     write_text(out_dir / "summary.json", json.dumps(summary, indent=1, default=str))
     write_results_csv(out_dir / "results.csv", records)
     roles = {"parameters": list(dict.fromkeys(k for r in records for k in r.get("parameters", {}))),
@@ -877,6 +912,8 @@ def summary_table(records: list[dict], orders: list[dict] = ()) -> str:
         label = f"{scene.get('test', '?')} {scene.get('dim', '?')}D"
         if rec["verdict"] == "error":
             metrics = rec.get("error", "")
+        elif rec.get("reason"):  # not applicable, hang, crash
+            metrics = rec["reason"]
         else:
             failed = set(rec.get("failed", []))
             metrics = "  ".join(f"{name}={_fmt(rec['metrics'].get(name))}/{limit:g}{' FAIL' if name in failed else ''}"
@@ -896,7 +933,11 @@ def summary_table(records: list[dict], orders: list[dict] = ()) -> str:
 
 def flat_row(rec: dict) -> dict:
     """One results-table row of a record: case, verdict, parameters, scene, metrics, cost."""
-    row = {"case": rec["case"], "verdict": rec["verdict"], "error": rec.get("error", "")}
+    code = rec.get("code") or {}
+    row = {"case": rec["case"], "verdict": rec["verdict"], "error": rec.get("error", "") or rec.get("reason", ""),
+           "code": code.get("name", "sphtest"), "code_version": code.get("version"),
+           "code_build": " ".join(f"{k}={v}" for k, v in (code.get("build") or {}).items()
+                                  if k not in ("configure", "cflags", "gamma"))}
     for key, value in rec.get("parameters", {}).items():
         row[key] = value
     scene = rec.get("scene", {})
