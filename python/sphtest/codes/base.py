@@ -279,7 +279,11 @@ class Driver:
             reasons.append(why)
         if len(usable) == 1:
             raise NotApplicable(reasons[0])
-        raise NotApplicable(f"none of the {len(usable)} {self.name} binaries fits: " + "; ".join(reasons))
+        raise NotApplicable(self.none_fits(run, usable, reasons))
+
+    def none_fits(self, run: RunInput, binaries: list[Binary], reasons: list[str]) -> str:
+        """Why none of several binaries can run ``run`` (one line)."""
+        return f"none of the {len(binaries)} {self.name} binaries fits: " + "; ".join(reasons)
 
     def check_options(self, options: dict) -> None:
         """Refuse, in one line, a --code-option the driver does not know."""

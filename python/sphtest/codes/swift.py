@@ -105,6 +105,14 @@ class Swift(base.Driver):
         """Of several binaries that fit, SWIFT's default scheme (SPHENIX) first."""
         return 0 if binary.build.get("hydro") == DEFAULTS["hydro"] else 1
 
+    def none_fits(self, run: base.RunInput, binaries: list, reasons: list) -> str:
+        wanted = Fraction(run.gamma).limit_denominator(100)
+        kernel = KERNELS.get(int(run.values.get("iKernelType", 0)), "?")
+        found = ", ".join(f"{b.build['dimension']}D {b.build['adiabatic_index']} {b.build['hydro']} {b.build['kernel']}"
+                          for b in binaries)
+        return (f"no swift binary is built for the scene: --with-hydro-dimension={run.dim} "
+                f"--with-adiabatic-index={wanted} --with-kernel={kernel} (found: {found})")
+
     def cannot_run(self, run: base.RunInput, binary: base.Binary) -> str | None:
         b = binary.build
         name = Path(binary.path).name
