@@ -2,7 +2,6 @@
 fake SWIFT (sphtest's engine behind SWIFT's file formats) run end to end through `sphtest run --code swift`."""
 import json
 import math
-import os
 import subprocess
 import sys
 
@@ -10,7 +9,7 @@ import numpy as np
 import pytest
 
 from sphtest.codes import base, external, swift
-from sphtest.io import hdf5, params, scene as scenes, snapshots, tipsy
+from sphtest.io import hdf5, tipsy
 
 from code_helpers import SWIFT_1D, SWIFT_3D_53, fake_code, lattice_sod
 from conftest import sphtest_env

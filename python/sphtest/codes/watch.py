@@ -42,14 +42,18 @@ def _prctl():
         return None
 
 
-_PRCTL = _prctl()
+PRCTL = _prctl()
 _PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent():  # runs in a child between fork and exec
+    if PRCTL is not None:
+        PRCTL(_PR_SET_PDEATHSIG, signal.SIGKILL)
 
 
 def _child_setup():  # between fork and exec: own group, killed with its parent
     os.setsid()
-    if _PRCTL is not None:
-        _PRCTL(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    die_with_parent()
 
 
 def _signature(folder: Path, extra: list[Path]) -> tuple:

@@ -40,13 +40,11 @@ from __future__ import annotations
 import contextlib
 import copy
 import csv
-import ctypes
 import hashlib
 import io
 import json
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import threading
@@ -58,6 +56,7 @@ from pathlib import Path
 
 from .. import __version__, problems
 from .. import codes
+from ..codes.watch import PRCTL, die_with_parent
 from ..engine.threads import available_cores, fit_jobs
 from ..io.files import read_text
 from ..errors import UserError
@@ -376,22 +375,6 @@ class ChainOptions:
     code_options: tuple = ()        # NAME=VALUE options of the driver (--code-option)
 
 
-def _load_prctl():
-    try:
-        return ctypes.CDLL(None, use_errno=True).prctl
-    except (OSError, AttributeError):  # not Linux
-        return None
-
-
-_PRCTL = _load_prctl()
-_PR_SET_PDEATHSIG = 1
-
-
-def _die_with_parent():  # runs in the child between fork and exec
-    if _PRCTL is not None:
-        _PRCTL(_PR_SET_PDEATHSIG, signal.SIGKILL)
-
-
 def _child_env(threads: int = 0) -> dict:
     """A stage's environment: this very sphtest first on PYTHONPATH (cwd changes), OpenMP held to ``threads``."""
     env = os.environ.copy()
@@ -430,7 +413,7 @@ def run_stage(name: str, argv: list, cwd: Path, log_dir: Path, timeout: float | 
     with open(out_path, "wb") as out, open(err_path, "wb") as err:
         try:
             proc = subprocess.Popen(argv, cwd=cwd, stdout=out, stderr=err, stdin=subprocess.DEVNULL,
-                                    env=_child_env(threads), preexec_fn=_die_with_parent if _PRCTL else None)
+                                    env=_child_env(threads), preexec_fn=die_with_parent if PRCTL else None)
         except OSError as exc:
             return StageResult(name, list(argv), 127, 0.0, 0.0, 0.0, error=f"{name}: cannot start: {exc}")
         timer = None
