@@ -17,7 +17,7 @@ def _table(folder, code, rows):
         writer = csv.DictWriter(fh, COLUMNS)
         writer.writeheader()
         for case, verdict, err, wall, seconds, updates in rows:
-            writer.writerow({"case": case, "verdict": verdict, "code": code, "code_version": f"{code}-1",
+            writer.writerow({"case": case, "verdict": verdict, "code": code, "code_version": f"{code or 'x'}.10",
                              "code_build": "dimension=3" if code != "builtin" else "", "n_particles": 100,
                              "L1_rho": err, "wall_seconds": wall, "engine_seconds": seconds,
                              "particle_steps": updates, "error": "" if verdict in ("pass", "fail") else "why"})
@@ -38,16 +38,16 @@ def three(tmp_path):
 
 def test_fronts_per_code_and_of_all(three):
     rows = chart_codes.load_rows(three)
-    assert {r["code"] for r in rows} == {"builtin", "swift", "pkdgrav3"}        # an empty code column is builtin
+    assert {r["code"] for r in rows} == {"sphtest", "swift", "pkdgrav3"}        # an empty code column is sphtest's
     here = chart_codes.usable(rows, "L1_rho", "wall_seconds")
     assert len(here) == 5                                                     # n/a and hang are not charted
     fronts = chart_codes.fronts(here, "L1_rho", "wall_seconds")
-    assert [(r["code"], r["case"]) for r in fronts["all codes"]] == [("builtin", "b"), ("builtin", "a"), ("swift", "b")]
+    assert [(r["code"], r["case"]) for r in fronts["all codes"]] == [("sphtest", "b"), ("sphtest", "a"), ("swift", "b")]
     assert [r["case"] for r in fronts["swift"]] == ["a", "b"] and [r["case"] for r in fronts["pkdgrav3"]] == ["a"]
     assert rows[0]["seconds_per_update"] == pytest.approx(1e-6)               # engine seconds over updates
     per_update = chart_codes.fronts(chart_codes.usable(rows, "L1_rho", "seconds_per_update"), "L1_rho",
                                     "seconds_per_update")
-    assert [(r["code"], r["case"]) for r in per_update["all codes"]] == [("builtin", "b"), ("builtin", "a"),
+    assert [(r["code"], r["case"]) for r in per_update["all codes"]] == [("sphtest", "b"), ("sphtest", "a"),
                                                                          ("swift", "b")]
 
 
@@ -57,9 +57,9 @@ def test_chart_cli_draws_three_codes_on_one_figure(three, tmp_path, capsys):
     assert exit_info.value.code == 0
     out = capsys.readouterr().out
     assert (tmp_path / "out" / "codes.png").stat().st_size > 20_000
-    assert "swift: version swift-1; dimension=3" in out and "pkdgrav3: version pkdgrav3-1" in out
+    assert "swift: version swift.10; dimension=3" in out and "pkdgrav3: version pkdgrav3.10" in out
     assert "Not on the chart" in out and "hang" in out
     listed = list(csv.DictReader(open(tmp_path / "out" / "codes.csv")))
-    assert {r["code"] for r in listed} == {"builtin", "swift", "pkdgrav3"}
+    assert {r["code"] for r in listed} == {"sphtest", "swift", "pkdgrav3"}
     fronts = list(csv.DictReader(open(tmp_path / "out" / "fronts.csv")))
-    assert {r["front"] for r in fronts} == {"builtin", "swift", "pkdgrav3", "all codes"}
+    assert {r["front"] for r in fronts} == {"sphtest", "swift", "pkdgrav3", "all codes"}

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .chart import load_table, pareto_front
+from .. import codes
 from ..errors import UserError
 
 COSTS = {"wall_seconds": "time to solution [s]", "seconds_per_update": "cost per particle update [s]"}
@@ -31,12 +32,18 @@ def _per_update(row: dict):
 
 def load_rows(results: list) -> list[dict]:
     """Every row of every table, with its code (``builtin`` where the table has none) and its folder."""
+    import csv
+
     rows = []
     for path in results:
         table, _ = load_table(path)
-        for row in table:
+        csv_path = Path(path) / "results.csv" if Path(path).is_dir() else Path(path)
+        with open(csv_path, newline="") as fh:  # the code columns as written ("2026.04" is a version)
+            raw = list(csv.DictReader(fh))
+        for row, text in zip(table, raw):
             row = dict(row)
-            row["code"] = row.get("code") or "builtin"
+            row.update({c: text.get(c) or None for c in CODE_COLUMNS})
+            row["code"] = codes.canonical(row.get("code") or "sphtest")
             row["seconds_per_update"] = _per_update(row)
             row["results"] = str(path)
             rows.append(row)
@@ -140,14 +147,15 @@ def make_code_chart(results: list, out_dir, metric: str = "L1_rho") -> dict:
             ",".join(_fmt(r.get(c)).replace(",", ";") if r.get(c) is not None else "" for c in cols) + "\n"
             for r in table))
     versions = {}
-    for r in rows:
-        versions.setdefault(r["code"], (r.get("code_version"), r.get("code_build")))
+    for r in rows:  # the first row of each code that says (a case not run does not)
+        if r["code"] not in versions or (versions[r["code"]][0] is None and r.get("code_version")):
+            versions[r["code"]] = (r.get("code_version"), r.get("code_build"))
     text = "Codes:\n" + "".join(f"  {code}: version {_fmt(v)}; {_fmt(b)}\n" for code, (v, b) in versions.items())
     text += f"\nCases ({metric}, time to solution, cost per particle update):\n" + _table(listed, columns[:-1])
     for cost, title in COSTS.items():
         text += f"\nPareto fronts, {metric} against {title}:\n" + _table(
             [r for r in front_rows if r["cost"] == cost], ["front", "code", "case", metric, "value"])
-    not_run = [r for r in rows if r.get("verdict") not in ("pass", "fail")]
+    not_run = [dict(r, error=str(r.get("error") or "")[:120]) for r in rows if r.get("verdict") not in ("pass", "fail")]
     if not_run:
         text += "\nNot on the chart (not applicable, hang, crash, error):\n" + _table(
             not_run, ["code", "case", "verdict", "error"])
