@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from sphtest import codes
+from sphtest.errors import UserError
 from sphtest.io import scene as scenes, snapshots, tipsy
 
 from code_helpers import lattice_sod
@@ -18,8 +19,8 @@ pytestmark = pytest.mark.external
 
 def _binaries(name):
     try:
-        found = [b for b in codes.get(name).find() if b.problem is None]
-    except Exception as err:  # a broken config file is a reason to skip, said so
+        found = [b for b in codes.get(name).DRIVER.find() if b.problem is None]
+    except UserError as err:  # a broken config file is a reason to skip, said so
         pytest.skip(f"{name}: {err}")
     if not found:
         pytest.skip(f"no usable {name} binary (set SPHTEST_{name.upper()} or put it on PATH)")
