@@ -81,6 +81,9 @@ def test_a_hang_is_recorded_with_the_last_lines_and_the_suite_goes_on(tmp_path, 
     assert sod["verdict"] == "hang" and "no new output, log line or snapshot for 3 s" in sod["reason"]
     assert "fake: after reading the IC, then nothing" in sod["last_lines"]
     assert {c["case"]: c["verdict"] for c in summary["cases"]}["sod-2d"] == "not applicable"
+    page = (tmp_path / "sphtest-results" / "codes-swift" / "index.html").read_text()
+    assert "hang: no new output, log line or snapshot for 3 s" in page
+    assert "fake: after reading the IC, then nothing" in page
 
 
 def test_budget_from_the_builtin_run_of_the_same_case(tmp_path):

@@ -957,14 +957,15 @@ def write_index(out_dir: Path, summary: dict, table_text: str) -> Path:
         scene = rec.get("scene", {})
         row = {"case": rec["case"], "scene": f"{scene.get('test', '?')} {scene.get('dim', '?')}D",
                "N": rec.get("n_particles"), "verdict": rec["verdict"],
-               "failed": ", ".join(rec.get("failed", [])) or rec.get("error", ""),
+               "failed": ", ".join(rec.get("failed", [])) or rec.get("error", "") or rec.get("reason", ""),
                "wall s": rec.get("cost", {}).get("total_wall_seconds"),
                "cpu s": rec.get("cost", {}).get("total_cpu_seconds")}
         for name in rec.get("bounds", {}):
             row[name] = rec.get("metrics", {}).get(name)
         rows.append(row)
     sections = [("Summary", [h.text(f"{summary['description']}  Verdict: {summary['verdict'].upper()}, "
-                                    f"{summary['wall_seconds']:.1f} s, engine {summary['engine']}."),
+                                    f"{summary['wall_seconds']:.1f} s, engine {summary['engine']}, "
+                                    f"code {summary.get('code', 'sphtest')}."),
                              h.table(rows, status_column="verdict"), h.text(table_text, pre=True),
                              h.links([out_dir / "summary.json", out_dir / "results.csv"], out_dir)])]
     if summary.get("orders"):
@@ -974,6 +975,10 @@ def write_index(out_dir: Path, summary: dict, table_text: str) -> Path:
         blocks = []
         if rec.get("error"):
             blocks.append(h.text(f"error: {rec['error']}"))
+        if rec.get("reason"):  # another code's run: not applicable, hang, crash
+            blocks.append(h.text(f"{rec['verdict']}: {rec['reason']}"))
+            if rec.get("last_lines"):
+                blocks.append(h.text("\n".join(rec["last_lines"]), pre=True))
         metrics = [{"metric": k, "value": v, "max": rec["bounds"].get(k),
                     "status": ("fail" if k in rec.get("failed", []) else "pass") if k in rec["bounds"] else ""}
                    for k, v in rec.get("metrics", {}).items() if isinstance(v, (int, float)) or v is None]
