@@ -79,3 +79,65 @@ def test_check_lists_every_parameter_a_run_reads_even_at_its_defaults(tmp_path, 
     shown = {line.split()[0] for line in out.splitlines()[2:] if line.startswith("  ") and not line.startswith("  (")}
     expected = {n for n in parameters.listed_parameters() if n in params.defaults("2023")}
     assert expected <= shown and "dSphDensityTol" in shown and "dBallSizeLimit" in shown
+
+
+# -- domains: what a run can use, refused alike by `check` and `run` -----------------------------
+
+def test_every_numeric_parameter_a_run_reads_has_a_domain_holding_its_default():
+    for s in parameters.TABLE:
+        enum = any(params.dialect_table(d).specs.get(s.parameter, None) is not None
+                   and params.dialect_table(d).specs[s.parameter].kind == "enum" for d in params.DIALECTS)
+        if s.parameter is None or s.kind not in ("int", "float", "str") or enum:
+            continue  # bools take any value; an enum's members are its domain
+        assert s.valid is not None and s.expected, f"{s.parameter}: no domain"
+        for dialect in params.DIALECTS:
+            value = params.defaults(dialect).get(s.parameter)
+            for item in value if isinstance(value, list) else [value]:
+                assert item is None or s.valid(item), (s.parameter, dialect, item)
+
+
+BAD_VALUES = [
+    ("dEtaCourant = 0", "dEtaCourant", "a Courant factor in (0, 1]", "0.0"),
+    ("dEtaCourant = math.inf", "dEtaCourant", "a Courant factor in (0, 1]", "inf"),
+    ("dEta = math.nan", "dEta", "an acceleration-criterion factor in (0, 1]", "nan"),
+    ("dDelta = math.nan", "dDelta", "a base step >= 0 (finite)", "nan"),
+    ("dDelta = -0.01", "dDelta", "a base step >= 0 (finite)", "-0.01"),
+    ("dVelocityDamper = -0.5", "dVelocityDamper", "a damping rate >= 0 (finite)", "-0.5"),
+    ("nSmooth = 0", "nSmooth", "a neighbour number from 1 to 100000", "0"),
+    ("dConstGamma = 1", "dConstGamma", "an adiabatic index > 1 (finite)", "1.0"),
+    ("iKernelType = 7", "iKernelType", "0 (M4 cubic spline), 1, 2 or 3 (Wendland C2, C4, C6)", "7"),
+    ("dConstAlpha = -1", "dConstAlpha", "a viscosity coefficient >= 0 (finite)", "-1.0"),
+    ("dConstBeta = math.inf", "dConstBeta", "a viscosity coefficient >= 0 (finite)", "inf"),
+    ("iMaxRung = -1", "iMaxRung", "a rung from 0 to 63", "-1"),
+    ("dKpcUnit = 0", "dKpcUnit", "a length unit > 0 (finite)", "0.0"),
+    ("dxPeriod = math.nan", "dxPeriod", "a box length (0: not periodic along that axis) >= 0 (finite)", "nan"),
+    ("nSteps = -5", "nSteps", "a number of base steps from 0 to", "-5"),
+    ("iOutInterval = -1", "iOutInterval", "an interval in base steps (0: never) from 0 to", "-1"),
+    ("dSphConductivity = math.inf", "dSphConductivity", "a coefficient >= 0 (finite)", "inf"),
+    ("dBallSizeLimit = 0", "dBallSizeLimit", "a length > 0 (math.inf: no limit)", "0.0"),
+    ("dMeanMolWeight = -1", "dMeanMolWeight", "a mean molecular weight > 0 (finite)", "-1.0"),
+    ("achOutName = ''", "achOutName", "a name (not empty) without NUL bytes", "''"),
+    ("achOutName = 'a\\0b'", "achOutName", "a name (not empty) without NUL bytes", "'a\\x00b'"),
+]
+
+
+@pytest.mark.parametrize("line, name, expected, shown", BAD_VALUES, ids=[b[0] for b in BAD_VALUES])
+def test_a_value_outside_its_domain_is_refused_by_check_and_run_alike(tmp_path, monkeypatch, capsys, line, name,
+                                                                      expected, shown):
+    from conftest import one_line_error
+    from test_run import sod_1d
+
+    monkeypatch.chdir(tmp_path)
+    par = sod_1d(tmp_path)
+    text = par.read_text()
+    par.write_text(text + ("import math\n" if "math." in line else "") + line + "\n")
+    lineno = len(par.read_text().splitlines())
+    message = f"sphtest: error: {par}:{lineno}: parameter '{name}' must be {expected}"
+    for verb in ("check", "run"):
+        got = one_line_error(capsys, [verb, str(par)])
+        assert got.startswith(message) and got.endswith(f"; got {shown}"), (verb, got)
+    # from the command line too, with the place named so
+    value = line.split("=", 1)[1].strip()
+    got = one_line_error(capsys, ["check", str(sod_1d(tmp_path)), "--set", f"{name}={value}"])
+    assert got.startswith(f"sphtest: error: command line") and f"parameter '{name}' must be {expected}" in got
+    assert not list(tmp_path.glob("sod1d.0*"))

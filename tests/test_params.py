@@ -412,7 +412,8 @@ def test_write_refuses_unknown_and_contradictory(tmp_path):
 @settings(max_examples=60, deadline=None)
 @given(x=st.floats(allow_nan=False), n=st.integers(-2**63, 2**63), s=st.text(max_size=30))
 def test_write_load_roundtrip_exact(x, n, s):
-    text = params.dumps({"dDelta": x, "iSeed": n, "achOutName": s})
+    # Parameters no run reads, so any value of their type is valid (dDelta, achOutName have domains).
+    text = params.dumps({"dTheta": x, "iSeed": n, "achTfFile": s})
     got = params.loads(text).explicit()
-    assert got == {"dDelta": x, "iSeed": n, "achOutName": s}
-    assert math.copysign(1, got["dDelta"]) == math.copysign(1, x)
+    assert got == {"dTheta": x, "iSeed": n, "achTfFile": s}
+    assert math.copysign(1, got["dTheta"]) == math.copysign(1, x)

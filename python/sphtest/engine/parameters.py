@@ -22,6 +22,7 @@ decide a result. Adding a switch is one row here and the code that reads it.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
@@ -60,8 +61,38 @@ class Setting:
         return {"bool": bool, "int": int, "float": float, "str": str}[self.kind](value)
 
 
-def _pkdgrav3(parameter, field=None, kind="float", unit=""):
-    return Setting(field, parameter, kind, PKDGRAV3, unit, "pkdgrav3", PKDGRAV3)
+def _pkdgrav3(parameter, field=None, kind="float", unit="", domain=None):
+    return Setting(field, parameter, kind, PKDGRAV3, unit, "pkdgrav3", PKDGRAV3, **(domain or {}))
+
+
+# Domains: the values a run can use, checked by `check` and `run` alike (a NaN, an Inf, a zero
+# Courant factor would hang a run or switch a criterion off without a word).
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _positive(what):
+    return {"valid": lambda v: _finite(v) and v > 0, "expected": f"{what} > 0 (finite)"}
+
+
+def _non_negative(what):
+    return {"valid": lambda v: _finite(v) and v >= 0, "expected": f"{what} >= 0 (finite)"}
+
+
+def _factor(what):
+    return {"valid": lambda v: _finite(v) and 0 < v <= 1, "expected": f"{what} in (0, 1]"}
+
+
+def _count(low, high, what):
+    return {"valid": lambda v: low <= v <= high, "expected": f"{what} from {low} to {high}"}
+
+
+def _name(what, empty_ok=False):
+    return {"valid": lambda v: "\0" not in v and (empty_ok or v != ""),
+            "expected": f"{what}{'' if empty_ok else ' (not empty)'} without NUL bytes"}
+
+
+_STEPS = 1 << 62   # more base steps than any run will take
 
 
 def _sphtest(parameter, field, kind, default, help, unit="", valid=None, expected=""):
@@ -72,18 +103,24 @@ def _engine(field, kind, default, help, unit=""):
     return Setting(field, None, kind, default, unit, "engine", help)
 
 
-# (name, type, unit) of the pkdgrav3 parameters the runner and the checks read beside the engine's.
+# (name, type, unit, domain) of the pkdgrav3 parameters the runner and the checks read beside the engine's.
+_BOX_LENGTH = _non_negative("a box length (0: not periodic along that axis)")
+_INTERVAL = _count(0, _STEPS, "an interval in base steps (0: never)")
 _READ_BY_THE_RUNNER = (
-    ("achInFile", "str", ""), ("achOutName", "str", ""), ("nSteps", "int", ""), ("dDelta", "float", "code time"),
-    ("iOutInterval", "int", "base steps"), ("iLogInterval", "int", "base steps"),
-    ("iCheckInterval", "int", "base steps"), ("bStandard", "bool", ""), ("bPeriodic", "bool", ""),
-    ("dPeriod", "float", "code length"), ("dxPeriod", "float", "code length"), ("dyPeriod", "float", "code length"),
-    ("dzPeriod", "float", "code length"), ("dKpcUnit", "float", "kpc"), ("dMsolUnit", "float", "Msol"),
-    ("dGasConst", "float", ""), ("dMeanMolWeight", "float", ""),
+    ("achInFile", "str", "", _name("a file name", empty_ok=True)), ("achOutName", "str", "", _name("a name")),
+    ("nSteps", "int", "", _count(0, _STEPS, "a number of base steps")),
+    ("dDelta", "float", "code time", _non_negative("a base step")),
+    ("iOutInterval", "int", "base steps", _INTERVAL), ("iLogInterval", "int", "base steps", _INTERVAL),
+    ("iCheckInterval", "int", "base steps", _INTERVAL), ("bStandard", "bool", "", None), ("bPeriodic", "bool", "", None),
+    ("dPeriod", "float", "code length", _BOX_LENGTH), ("dxPeriod", "float", "code length", _BOX_LENGTH),
+    ("dyPeriod", "float", "code length", _BOX_LENGTH), ("dzPeriod", "float", "code length", _BOX_LENGTH),
+    ("dKpcUnit", "float", "kpc", _positive("a length unit")), ("dMsolUnit", "float", "Msol", _positive("a mass unit")),
+    ("dGasConst", "float", "", _positive("a gas constant")),
+    ("dMeanMolWeight", "float", "", _positive("a mean molecular weight")),
     # the solver, gravity, the prediction switches
-    ("bDoGravity", "bool", ""), ("bDoGas", "bool", ""), ("bNewSPH", "bool", ""), ("hydro_model", "int", ""),
-    ("bGasBuiltinIdeal", "bool", ""), ("bGasOnTheFlyPrediction", "bool", ""),
-    ("bGasConsistentPrediction", "bool", ""),
+    ("bDoGravity", "bool", "", None), ("bDoGas", "bool", "", None), ("bNewSPH", "bool", "", None),
+    ("hydro_model", "int", "", None), ("bGasBuiltinIdeal", "bool", "", None),
+    ("bGasOnTheFlyPrediction", "bool", "", None), ("bGasConsistentPrediction", "bool", "", None),
 )
 
 TABLE: tuple = (
@@ -92,13 +129,16 @@ TABLE: tuple = (
              "normalisation follows)", valid=lambda v: v in (1, 2, 3), expected="1, 2 or 3"),
     Setting("box", None, "box", (1.0, 1.0, 1.0), "code length", "pkdgrav3",
             "periodic box lengths, as pkdgrav3 derives them from dxPeriod, dyPeriod, dzPeriod and dPeriod"),
-    _pkdgrav3("iKernelType", "kernel", "int"),
-    _pkdgrav3("nSmooth", "n_smooth"),
-    _pkdgrav3("dConstAlpha", "alpha"),
-    _pkdgrav3("dConstBeta", "beta"),
-    _pkdgrav3("dConstGamma", "gamma"),
-    _pkdgrav3("dEtaCourant", "eta_courant"),
-    _pkdgrav3("dEta", "eta_accel"),
+    _pkdgrav3("iKernelType", "kernel", "int", domain={
+        "valid": lambda v: v in KERNEL_NAMES,
+        "expected": "0 (M4 cubic spline), 1, 2 or 3 (Wendland C2, C4, C6)"}),
+    _pkdgrav3("nSmooth", "n_smooth", domain=_count(1, 100000, "a neighbour number")),
+    _pkdgrav3("dConstAlpha", "alpha", domain=_non_negative("a viscosity coefficient")),
+    _pkdgrav3("dConstBeta", "beta", domain=_non_negative("a viscosity coefficient")),
+    _pkdgrav3("dConstGamma", "gamma", domain={"valid": lambda v: _finite(v) and v > 1,
+                                              "expected": "an adiabatic index > 1 (finite)"}),
+    _pkdgrav3("dEtaCourant", "eta_courant", domain=_factor("a Courant factor")),
+    _pkdgrav3("dEta", "eta_accel", domain=_factor("an acceleration-criterion factor")),
     _sphtest("bSphCourantStep", "courant_step", "bool", True,
              "Courant criterion dt = dEtaCourant (fBall/2) / v_signal on"),
     _sphtest("bSphAccelStep", "accel_step", "bool", True,
@@ -111,13 +151,15 @@ TABLE: tuple = (
              "time steps exactly as pkdgrav3: a rung's step up to twice its criterion, and a Courant signal "
              "velocity from the particle's own sound speed only (sphtest's default takes the pair's larger one "
              "and keeps steps within the criterion)"),
-    _pkdgrav3("iMaxRung", "max_rung", "int"),
-    _pkdgrav3("dVelocityDamper", "velocity_damper", unit="e-foldings of v per base step"),
+    _pkdgrav3("iMaxRung", "max_rung", "int", domain=_count(0, 63, "a rung")),
+    _pkdgrav3("dVelocityDamper", "velocity_damper", unit="e-foldings of v per base step",
+              domain=_non_negative("a damping rate")),
     _pkdgrav3("bGasIsentropic", "isentropic", "bool"),
     _sphtest("bSphBalsara", "balsara", "bool", False, "Balsara switch on the artificial viscosity"),
     _sphtest("dSphConductivity", "conductivity", "float", 0.0, "artificial conductivity coefficient (Price 2008; "
-             "0: off)", valid=lambda v: v >= 0, expected="a coefficient >= 0"),
-    _pkdgrav3("dBallSizeLimit", "ball_size_limit", unit="code length"),
+             "0: off)", **_non_negative("a coefficient")),
+    _pkdgrav3("dBallSizeLimit", "ball_size_limit", unit="code length",
+              domain={"valid": lambda v: v > 0, "expected": "a length > 0 (math.inf: no limit)"}),
     _sphtest("dSphDensityTol", "density_tol", "float", 1e-4, "relative tolerance of the density / smoothing-length "
              "solve (the kernel-number condition)", valid=lambda v: 0 < v < 1, expected="a tolerance in (0, 1)"),
     _sphtest("iSphMaxSubsteps", "max_substeps", "int", 16384, "most substeps a base step may take; a step that "
@@ -129,7 +171,7 @@ TABLE: tuple = (
     _engine("symmetric_forces", "bool", True, "all active: each pair once, for both (False: each particle its own)"),
     _engine("cell_skin", "float", 0.25, "drift before a substep rebuilds its cells (0: always)", "cell widths"),
     # -- what the runner reads besides (sphtest run, relax PARFILE), and what the checks read
-    *(_pkdgrav3(name, kind=kind, unit=unit) for name, kind, unit in _READ_BY_THE_RUNNER),
+    *(_pkdgrav3(name, kind=kind, unit=unit, domain=domain) for name, kind, unit, domain in _READ_BY_THE_RUNNER),
 )
 ENGINE = tuple(s for s in TABLE if s.field is not None)
 
@@ -137,6 +179,11 @@ ENGINE = tuple(s for s in TABLE if s.field is not None)
 def sphtest_parameters() -> tuple:
     """sphtest's own parameters (a file that sets one is sphtest-only)."""
     return tuple(s for s in TABLE if s.origin == "sphtest")
+
+
+def domains() -> tuple:
+    """The rows with a parameter-file name and a domain (``valid``, ``expected``)."""
+    return tuple(s for s in TABLE if s.parameter is not None and s.valid is not None)
 
 
 def listed_parameters() -> tuple:

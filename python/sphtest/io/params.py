@@ -40,7 +40,7 @@ except ImportError:  # Python < 3.11
     import tomli as tomllib
 
 from . import atomic, files
-from ..engine.parameters import sphtest_parameters
+from ..engine.parameters import domains, sphtest_parameters
 from ..errors import UserError
 from .safe_eval import MAX_SOURCE_CHARS, Symbol, evaluate_expression, evaluate_module, short_repr
 
@@ -462,13 +462,17 @@ def _check_contradictions(params: Parameters) -> None:
 
 
 def _check_values(params: Parameters) -> None:
-    """Range checks of sphtest's own parameters."""
-    specs = dialect_table(params.dialect).specs
-    for name in SPHTEST_PARAMETERS:
-        spec = specs[name]
-        if spec.valid is not None and not spec.valid(params.values[name]):
-            raise UserError(f"{params.where(name)}: parameter '{name}' must be {spec.expected}; "
-                            f"got {short_repr(params.values[name])}")
+    """The domain of every parameter a run reads (the table's), on its effective value: the file's,
+    the command line's or the default (each entry of a 3.3 list)."""
+    for setting in domains():
+        name = setting.parameter
+        if name not in params.values:
+            continue  # not of this dialect
+        value = params.values[name]
+        for item in value if isinstance(value, list) else [value]:
+            if not setting.valid(item):
+                raise UserError(f"{params.where(name)}: parameter '{name}' must be {setting.expected}; "
+                                f"got {short_repr(item)}")
 
 
 def _warnings(params: Parameters, require_infile: bool) -> list:
