@@ -35,6 +35,22 @@ def test_ic_sod_ci_writes_a_triple_pkdgrav3_style(tmp_path, capsys):
     assert scene["valid_until"] >= par["nSteps"] * par["dDelta"]
 
 
+@pytest.mark.parametrize("args", [["sod", "--preset", "ci"], ["sod", "--preset", "ladder-1d", "--resolution", "80"],
+                                  ["sedov", "--preset", "ladder-1d", "--resolution", "100"]])
+def test_ic_density_pass_uses_the_par_files_nsmooth(tmp_path, capsys, args):
+    prefix = tmp_path / "t"
+    code, err, _ = run_cli(["ic", *args, "-q", "-o", str(prefix)], capsys)
+    assert code == 0, err
+    scene = load_scene(prefix.with_suffix(".json"))
+    assert scene["n_smooth"] == params.load(prefix.with_suffix(".par"))["nSmooth"]
+    if args[0] == "sod":
+        # A 1D lattice at the run's nSmooth (4: h = dx) has its side's exact density; at
+        # the 5 the density pass took before, the file's rho was 0.6 % low on the left.
+        gas = tipsy.read(prefix.with_suffix(".tipsy")).gas
+        left = gas["rho"][(gas["x"] > -0.9 * scene["box"][0] / 2) & (gas["x"] < -0.1)]
+        assert len(left) > 50 and np.max(np.abs(left / scene["left"]["rho"] - 1)) < 1e-5
+
+
 def test_ic_then_run_from_its_folder(tmp_path, capsys, monkeypatch):
     code, err, _ = run_cli(["ic", "sod", "-q", "--resolution", "80", "-o", str(tmp_path / "s")], capsys)
     assert code == 0, err

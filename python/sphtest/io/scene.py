@@ -17,7 +17,11 @@ applies. Format (version 1; all quantities in code units unless the key says so)
      # optional, any test
      "glass": {...recipe...}, "resolution": ..., "preset": "sedov-3d",
      # optional, sedov: the ambient gas's specific internal energy (code) and temperature
-     "u0": .., "T0_K": ..}
+     "u0": .., "T0_K": ..,
+     # optional, any test: the neighbour number of the IC's density pass (the Tipsy
+     # file's rho and hsmooth, and the isentrope temperatures), the .par's nSmooth as
+     # written; a run with another nSmooth (--set) recomputes rho and hsmooth at its start
+     "n_smooth": 32}
 
 Keys not listed are kept and ignored, so newer writers stay readable.
 """

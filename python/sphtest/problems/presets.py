@@ -64,6 +64,12 @@ class Build:
     def options(self) -> dict:
         return self.preset.options
 
+    @property
+    def n_smooth(self):
+        """The nSmooth the preset's .par runs with (None: the problem's default). The IC's
+        density pass (the Tipsy file's rho and hsmooth, the sidecar's n_smooth) takes it."""
+        return (self.preset.run or {}).get("nSmooth")
+
     def layout(self):
         """Counts and boxes without relaxing anything."""
         return problems.get(self.preset.test).layout(self)

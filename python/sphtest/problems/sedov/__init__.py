@@ -15,7 +15,7 @@ def _build(build, *, label, seed, cache, glass_options):
     o = build.options
     return ic.make_sedov(build.dim, build.resolution, seed=seed, cache=cache, glass_options=glass_options,
                          inject=o.get("inject", "ball"), radius=o.get("radius"), count=o.get("count"), preset=label,
-                         energy_J=o.get("energy_J", ic.ENERGY_J))
+                         energy_J=o.get("energy_J", ic.ENERGY_J), n_smooth=build.n_smooth)
 
 
 PROBLEM = Problem(

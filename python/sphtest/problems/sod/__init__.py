@@ -13,7 +13,7 @@ def _layout(build):
 
 def _build(build, *, label, seed, cache, glass_options):
     return ic.make_sod(build.dim, build.resolution, build.options.get("geometry", "tube"), seed=seed, cache=cache,
-                       glass_options=glass_options, preset=label)
+                       glass_options=glass_options, preset=label, n_smooth=build.n_smooth)
 
 
 PROBLEM = Problem(
