@@ -93,6 +93,21 @@ def test_chart_on_constructed_table(tmp_path):
     assert 'src="pareto.png"' in html and "http" not in html
 
 
+def test_chart_costs_engine_seconds_by_default_else_wall_seconds(tmp_path):
+    # cpu_seconds would put kernel 2 (3x the engine time) on the cheap side: a start-up
+    # dominated process time; the default must chart the engine's own seconds.
+    rows = [dict(r, engine_seconds=r["cpu_seconds"], cpu_seconds=5.0 - r["cpu_seconds"] / 10.0,
+                 wall_seconds=r["cpu_seconds"] * 1.1) for r in _synthetic_rows()]
+    _write_table(tmp_path / "results.csv", rows)
+    report = chart.make_chart(tmp_path, tmp_path / "chart", metric="L1_rho")
+    assert report["cost"] == "engine_seconds"
+    assert report["pareto"][0]["config"] == "kernel=0 N=50" and "engine_seconds" in report["pareto"][0]
+    for r in rows:
+        r["engine_seconds"] = ""          # another code: no step records
+    _write_table(tmp_path / "results.csv", rows)
+    assert chart.make_chart(tmp_path, tmp_path / "chart", metric="L1_rho")["cost"] == "wall_seconds"
+
+
 def test_chart_cli_unknown_metric_is_one_line(tmp_path):
     _write_table(tmp_path / "results.csv", _synthetic_rows())
     proc = subprocess.run([sys.executable, "-m", "sphtest.cli", "chart", str(tmp_path), "--metric", "L9"],

@@ -5,15 +5,20 @@ from pathlib import Path
 
 import click
 
+from . import SHORT_HELP
 
-@click.command("chart")
+
+@click.command("chart", short_help=SHORT_HELP["chart"])
 @click.argument("results", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
 @click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for the figures, tables and index.html [default: RESULTS/chart].")
 @click.option("--metric", default="L1_rho", show_default=True,
               help="Error metric (a column of the table; |value| is charted).")
-@click.option("--cost", default="cpu_seconds", show_default=True,
-              help="Cost column: cpu_seconds, wall_seconds, particle_steps, neighbour_interactions, peak_rss_mb.")
+@click.option("--cost", default=None,
+              help="Cost column: engine_seconds (the engine's time in its steps, from .steps.jsonl), "
+                   "wall_seconds or cpu_seconds (the whole run process, Python start-up and IC reading "
+                   "included), particle_steps, neighbour_interactions, peak_rss_mb [default: engine_seconds, "
+                   "else wall_seconds when the code wrote no step records].")
 @click.option("--bound", "bounds", type=float, multiple=True,
               help="Error budget: list the cheapest configuration with |metric| <= X (repeatable) "
                    "[default: four budgets spanning the measured errors].")

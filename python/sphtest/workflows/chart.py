@@ -224,11 +224,26 @@ def _report_text(pareto_rows, order_rows, cheap_rows, metric: str, cost: str, n_
     return text
 
 
-def make_chart(results, out_dir, metric: str = "L1_rho", cost: str = "cpu_seconds",
+# The default cost: the engine's own seconds in its steps. A run process's wall and CPU
+# seconds include Python's start-up and the IC's reading, which dominate small runs.
+DEFAULT_COST = "engine_seconds"
+# When no row has engine seconds (another code, which writes no .steps.jsonl).
+FALLBACK_COST = "wall_seconds"
+
+
+def default_cost(rows: list[dict]) -> str:
+    """``engine_seconds`` if any row has it, else ``wall_seconds``."""
+    if any(isinstance(r.get(DEFAULT_COST), (int, float)) and r[DEFAULT_COST] > 0 for r in rows):
+        return DEFAULT_COST
+    return FALLBACK_COST
+
+
+def make_chart(results, out_dir, metric: str = "L1_rho", cost: str | None = None,
                bounds: list[float] | None = None) -> dict:
     """Figures (pareto.png, convergence.png), CSV tables and index.html for a results table.
 
-    Returns {"pareto": rows, "orders": fits, "cheapest": rows per bound, "text": printable report}.
+    ``cost`` None takes :func:`default_cost`. Returns {"pareto": rows, "orders": fits,
+    "cheapest": rows per bound, "cost": the cost column, "text": printable report}.
     """
     from . import report_html as h
     from ..io.atomic import write_text
@@ -236,6 +251,7 @@ def make_chart(results, out_dir, metric: str = "L1_rho", cost: str = "cpu_second
     rows, roles = load_table(results)
     if not rows:
         raise UserError(f"{results}: no rows; expected a results table with at least one configuration")
+    cost = cost or default_cost(rows)
     for name in (metric, cost):
         if name not in rows[0]:
             raise UserError(f"{results}: no column {name!r}; expected one of {', '.join(rows[0])}")
@@ -274,5 +290,5 @@ def make_chart(results, out_dir, metric: str = "L1_rho", cost: str = "cpu_second
         ("Report", [h.text(text, pre=True)]),
     ])
     write_text(out_dir / "chart.txt", text)
-    return {"pareto": pareto_rows, "orders": order_rows, "cheapest": cheap_rows, "text": text,
+    return {"pareto": pareto_rows, "orders": order_rows, "cheapest": cheap_rows, "cost": cost, "text": text,
             "figures": [str(f) for f in figures]}
