@@ -19,34 +19,26 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import click  # noqa: E402
 
 from . import __version__  # noqa: E402
+from .commands import SHORT_HELP  # noqa: E402
 from .errors import UserError  # noqa: E402
-
-# Verbs in the order ``sphtest --help`` lists them.
-_COMMANDS = [
-    "relax",
-    "ic",
-    "check",
-    "run",
-    "analytic",
-    "compare",
-    "suite",
-    "sweep",
-    "chart",
-    "codes",
-]
 
 
 class _LazyGroup(click.Group):
-    """Imports a verb's module only when that verb runs (or help lists it):
-    a suite or sweep starts the CLI hundreds of times, and scipy is slow to import."""
+    """Imports a verb's module only when that verb runs: a suite or sweep starts the
+    CLI hundreds of times, and scipy is slow to import. ``sphtest --help`` lists the
+    verbs from ``commands.SHORT_HELP`` without importing any."""
 
     def list_commands(self, ctx):
-        return list(_COMMANDS)
+        return list(SHORT_HELP)
 
     def get_command(self, ctx, name):
-        if name not in _COMMANDS:
+        if name not in SHORT_HELP:
             return None
         return importlib.import_module(f".commands.{name}", __package__).command
+
+    def format_commands(self, ctx, formatter):
+        with formatter.section("Commands"):
+            formatter.write_dl(list(SHORT_HELP.items()))
 
 
 @click.group(cls=_LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})

@@ -12,6 +12,7 @@ from .. import problems
 from ..errors import UserError
 from ..io.atomic import write_bytes, write_text
 from ..problems.profile import Profile, load_sidecar, number
+from . import SHORT_HELP
 
 def plot_profile(profile: Profile, path: Path) -> None:
     """Four panels (rho, v, P, u against x or r) as a PNG, written atomically."""
@@ -40,7 +41,7 @@ def plot_profile(profile: Profile, path: Path) -> None:
     write_bytes(path, buf.getvalue())
 
 
-@click.command("analytic")
+@click.command("analytic", short_help=SHORT_HELP["analytic"])
 @click.argument("test", type=click.Choice(problems.names()))
 @click.option("--time", "-t", "time_", type=float, required=True,
               help="Simulation time in code units; the exact solution is taken at TIME - t0 "

@@ -10,6 +10,7 @@ from ..engine.parameters import listed_parameters
 from ..io import params as parameters
 from ..errors import UserError
 from ..io.safe_eval import Symbol
+from . import SHORT_HELP, help_if_first_is_h
 
 # Shown even at their defaults: every parameter a sphtest run reads (the parameter table).
 _SPH_DEFAULTS = set(listed_parameters())
@@ -32,7 +33,7 @@ def _shown(value) -> str:
 
 
 @click.command(
-    "check",
+    "check", short_help=SHORT_HELP["check"],
     context_settings={"ignore_unknown_options": True, "allow_extra_args": True,
                       "allow_interspersed_args": True, "help_option_names": ["--help"]},
 )
@@ -58,6 +59,7 @@ def command(par_file, overrides, dialect, settings, as_json, show_all):
     Gravity (bDoGravity = 1, pkdgrav3's default) is valid for pkdgrav3 but not for
     sphtest's built-in engine: check reports it as a warning; `run` refuses it.
     """
+    help_if_first_is_h(par_file)
     tokens = list(overrides)
     for setting in settings:
         tokens += ["--set", setting]

@@ -5,13 +5,14 @@ import json
 
 import click
 
+from . import SHORT_HELP
 
 def _build_text(build: dict) -> str:
     keep = {k: v for k, v in build.items() if k not in ("configure", "cflags", "gamma")}
     return ", ".join(f"{k}={v}" for k, v in keep.items())
 
 
-@click.command("codes")
+@click.command("codes", short_help=SHORT_HELP["codes"])
 @click.option("--code-path", "code_paths", multiple=True, metavar="BIN",
               help="Also describe this binary (or folder of binaries) for every driver it could be.")
 @click.option("--json", "as_json", is_flag=True, help="One JSON object (drivers with their binaries) on stdout.")

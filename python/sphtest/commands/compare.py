@@ -20,6 +20,7 @@ from ..io.atomic import write_text
 from ..engine.parameters import KERNEL_NAMES
 from ..errors import UserError
 from ..io.jsonsafe import plain
+from . import SHORT_HELP
 
 # Parameters worth carrying into a record (pkdgrav3 names; sphtest's own when set).
 _RECORDED_PARAMETERS = ("iKernelType", "nSmooth", "dConstAlpha", "dConstBeta", "dConstGamma", "dDelta", "nSteps",
@@ -290,7 +291,7 @@ def _figures(records: list, results: list, plot_dir: Path) -> None:
         plots.time_series_figure(records, plot_dir / f"{run}.metrics.png")
 
 
-@click.command("compare")
+@click.command("compare", short_help=SHORT_HELP["compare"])
 @click.argument("snapshots", nargs=-1, required=True, type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @click.option("--ic", "sidecar", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
               help="The IC's sidecar <prefix>.json. Default: <run>.json beside each snapshot (run = the name "
@@ -305,7 +306,7 @@ def _figures(records: list, results: list, plot_dir: Path) -> None:
 @click.option("--preset", default=None,
               help=f"Bounds preset: {', '.join(preset_bounds())}. Default: the sidecar's preset, "
                    "else <test>-<dim>d.")
-@click.option("--quiet", is_flag=True, help="Print only failures (no tables).")
+@click.option("--quiet", "-q", is_flag=True, help="Print only failures (no tables).")
 def command(snapshots, sidecar, json_out, maxima, plot_dir, preset, quiet):
     """Score SNAPSHOT... (Tipsy, SWIFT or Gadget-style HDF5, recognised by content) against the exact
     solution of their scene: Sod (exact Riemann solution in the tube's valid window) or Sedov

@@ -10,6 +10,7 @@ from .. import problems
 from ..errors import UserError
 from ..problems import common, presets
 from ..problems.sedov import ic as sedov
+from . import SHORT_HELP
 
 
 def _say(quiet: bool, text: str) -> None:
@@ -37,7 +38,7 @@ def _preset_help() -> str:
     return "; ".join(lines)
 
 
-@click.command("ic")
+@click.command("ic", short_help=SHORT_HELP["ic"])
 @click.argument("test", type=click.Choice(sorted(problems.names())))
 @click.option("-o", "--output", "prefix", default=None, metavar="PREFIX",
               help="Write PREFIX.tipsy, PREFIX.par, PREFIX.json (ladders: PREFIX-r<N>.*).")

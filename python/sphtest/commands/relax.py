@@ -17,6 +17,7 @@ from ..errors import UserError
 from ..glass.quality import format_quality, infer_grid_shape, measure_density, quality
 from ..io.jsonsafe import plain
 from ..io.units import Units
+from . import SHORT_HELP
 
 
 def _numbers(text, name, kind=float):
@@ -152,7 +153,7 @@ def _json(data) -> str:
     return json.dumps(plain(data), indent=2) + "\n"
 
 
-@click.command("relax")
+@click.command("relax", short_help=SHORT_HELP["relax"])
 @click.argument("par_file", metavar="[PARFILE.par]", required=False, type=click.Path(dir_okay=False))
 @click.option("--shape", help="Particle grid, e.g. 128,16,16 (prod = N); the start is laid on it.")
 @click.option("--box", "box_text", help="Box lengths in code units, e.g. 1,0.125,0.125 (centred on 0).")
@@ -187,7 +188,7 @@ def _json(data) -> str:
 @click.option("--input", "input_path", type=click.Path(dir_okay=False, exists=True), default=None,
               help="Relax this Tipsy file's gas instead of a new start.")
 @click.option("--threads", type=int, default=0, help="Engine threads [default: by the particle count, at most OMP_NUM_THREADS or the cores].")
-@click.option("--quiet", is_flag=True, help="No progress output (for CI).")
+@click.option("--quiet", "-q", is_flag=True, help="No progress output (for CI).")
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False), default=None,
               help="Output Tipsy file (a sidecar OUT.json, OUT_history.csv and OUT_*.png go beside it).")
 def command(par_file, shape, box_text, dim, start, velocity, seed, steps, dDelta, damper, kernel, nsmooth, gamma,

@@ -11,9 +11,12 @@ import click
 
 from ..io import params as params_mod
 from ..errors import UserError
+from . import SHORT_HELP, help_if_first_is_h
 
 
-@click.command("run", context_settings={"ignore_unknown_options": True, "allow_extra_args": True})
+@click.command("run", short_help=SHORT_HELP["run"],
+               context_settings={"ignore_unknown_options": True, "allow_extra_args": True,
+                                 "help_option_names": ["--help"]})
 @click.argument("parfile", type=click.Path(dir_okay=False, path_type=Path))
 @click.argument("overrides", nargs=-1, type=click.UNPROCESSED)
 @click.option("--set", "sets", multiple=True, metavar="NAME=VALUE", help="Override a parameter (repeatable).")
@@ -63,6 +66,7 @@ def command(parfile, overrides, sets, dialect, threads, restart, engine_cmd, cod
     ok, crash, hang or not_applicable, the last log lines, the snapshots, the cost).
     Exit status 0 (ok), 4 (hang), 5 (crash), 6 (not applicable: the reason is printed).
     """
+    help_if_first_is_h(parfile)
     tokens = list(overrides)
     for item in sets:
         tokens += ["--set", item]

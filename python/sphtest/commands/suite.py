@@ -9,6 +9,7 @@ import click
 
 from ..errors import UserError
 from ..io.atomic import write_text
+from . import SHORT_HELP
 
 
 def _parse_max(items) -> dict:
@@ -25,7 +26,7 @@ def _parse_max(items) -> dict:
     return out
 
 
-@click.command("suite")
+@click.command("suite", short_help=SHORT_HELP["suite"])
 @click.argument("name", metavar="NAME|FILE.toml", required=False)
 @click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Results folder [default: sphtest-results/<suite>].")

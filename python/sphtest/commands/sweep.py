@@ -6,8 +6,10 @@ from pathlib import Path
 
 import click
 
+from . import SHORT_HELP
 
-@click.command("sweep")
+
+@click.command("sweep", short_help=SHORT_HELP["sweep"])
 @click.argument("sweep_file", metavar="SWEEP.toml", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Results folder: one subfolder per point, results.csv [default: sphtest-results/sweep-<name>].")
