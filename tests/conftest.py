@@ -10,6 +10,16 @@ REPO = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data"
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _cache_of_the_tests(tmp_path_factory):
+    """The tests fill a cache of their own (verbs and their subprocesses read
+    $SPHTEST_CACHE), never the user's ~/.cache/sphtest."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("SPHTEST_CACHE", str(tmp_path_factory.mktemp("sphtest-cache")))
+    yield
+    mp.undo()
+
+
 @pytest.fixture(scope="session")
 def thesis_dir() -> Path:
     """The thesis's parameter files and ICs, shipped with the tests (tests/data/README.md)."""

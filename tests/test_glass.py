@@ -187,7 +187,7 @@ def test_cached_glass_second_call_reads_the_same_glass(tmp_path):
     second = G.cached_glass(cache_dir=tmp_path, **recipe)
     assert time.perf_counter() - start < 0.2
     assert np.array_equal(first.pos, second.pos) and second.quality == first.quality
-    assert len(list(tmp_path.glob("glass-*.npz"))) == 1
+    assert len(list((tmp_path / "glasses").glob("glass-*.npz"))) == 1
 
 
 def test_write_and_read_glass_round_trip_with_sidecar(tmp_path, small_glass):

@@ -9,6 +9,7 @@ import click
 
 from ..errors import UserError
 from ..io.atomic import write_text
+from ..io.cache import root as cache_root
 from . import SHORT_HELP
 
 
@@ -55,7 +56,8 @@ def _parse_max(items) -> dict:
                    "jobs x threads cut to the cores unless both are given].")
 @click.option("--jobs", type=int, default=None, help="Cases run at once [default: the suite's, else 1].")
 @click.option("--cache", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Glass and IC cache [default: $SPHTEST_CACHE, else cache/ beside the results folder].")
+              help="sphtest's cache of glasses and ICs, shared with `sphtest ic` [default: $SPHTEST_CACHE, "
+                   "else $XDG_CACHE_HOME/sphtest, else ~/.cache/sphtest].")
 @click.option("--list", "list_only", is_flag=True, help="List the built-in suites (or NAME's cases) and exit.")
 @click.option("--quiet", "-q", is_flag=True, help="Only the summary table (for CI).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
@@ -120,7 +122,7 @@ def command(name, out_dir, cases, maxes, engine, code, code_paths, budget, stall
         if reference and not reference_seconds:
             raise UserError(f"--reference {reference}: no summary.json of a built-in engine's run; expected the "
                             f"results folder of `sphtest suite {suite.name}`")
-    options = suite_mod.ChainOptions(cache=str(cache or suite_mod.default_cache(out_dir)),
+    options = suite_mod.ChainOptions(cache=str(cache_root(cache)),
                                      engine=engine, max_bounds=_parse_max(maxes), quiet=quiet, code=code,
                                      code_paths=tuple(str(p) for p in code_paths), budget=budget, stall=stall,
                                      reference=reference_seconds, code_options=tuple(code_options))

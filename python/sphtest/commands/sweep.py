@@ -20,7 +20,8 @@ from . import SHORT_HELP
               help="Run the points on a Dask cluster: tcp://HOST:PORT or a scheduler JSON file "
                    "(needs pip install 'sphtest[dask]'; the results folder must be on a shared file system).")
 @click.option("--cache", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Glass and IC cache [default: $SPHTEST_CACHE, else cache/ beside the results folder].")
+              help="sphtest's cache of glasses and ICs, shared with `sphtest ic` [default: $SPHTEST_CACHE, "
+                   "else $XDG_CACHE_HOME/sphtest, else ~/.cache/sphtest].")
 @click.option("--engine", default=None, metavar="'CMD {par}'", help="Run the points on another code.")
 @click.option("--retry-errors", is_flag=True, help="Run again the points that finished with an error.")
 @click.option("--list", "list_only", is_flag=True, help="List the points (and their folders) and exit.")

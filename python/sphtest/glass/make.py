@@ -12,13 +12,12 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from ..io import atomic, files, tipsy
+from ..io import atomic, cache, files, tipsy
 from ..engine import Engine, EngineConfig
 from ..errors import UserError
 from ..io.jsonsafe import plain
@@ -385,35 +384,38 @@ def recipe_key(recipe: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def cache_dir_default() -> Path:
-    env = os.environ.get("SPHTEST_CACHE")
-    return Path(env) if env else Path.home() / ".cache" / "sphtest" / "glasses"
+def _read_cached(path: Path) -> Glass:
+    with np.load(path, allow_pickle=False) as data:
+        meta = json.loads(str(data["meta"]))
+        u_rel = data["u_rel"] if "u_rel" in data.files else None
+        return Glass(pos=np.array(data["pos"]), box=tuple(meta["box"]), dim=int(meta["dim"]),
+                     recipe=meta["recipe"], quality=meta["quality"], u_rel=u_rel)
 
 
 def cached_glass(cache_dir=None, **recipe) -> Glass:
-    """``make_glass(**recipe)``, stored under a hash of the recipe; a second call reads it back.
+    """``make_glass(**recipe)``, stored under a hash of the recipe; a later call reads it back.
 
-    The cache lives in ``cache_dir``, else ``$SPHTEST_CACHE``, else ``~/.cache/sphtest/glasses``.
+    ``cache_dir`` is sphtest's cache folder (``sphtest.io.cache.root``: else
+    ``$SPHTEST_CACHE``, ``$XDG_CACHE_HOME/sphtest``, ``~/.cache/sphtest``); the glass is
+    ``glasses/glass-<key>.npz`` in it. A second process asking for the same glass
+    while the first relaxes it waits for it instead of relaxing it again.
     """
-    directory = Path(cache_dir) if cache_dir is not None else cache_dir_default()
+    directory = cache.glasses(cache_dir)
     key_recipe = {k: v for k, v in recipe.items() if k not in ("progress", "threads")}
     path = directory / f"glass-{recipe_key(key_recipe)}.npz"
     if path.exists():
-        with np.load(path, allow_pickle=False) as data:
-            meta = json.loads(str(data["meta"]))
-            u_rel = data["u_rel"] if "u_rel" in data.files else None
-            return Glass(pos=np.array(data["pos"]), box=tuple(meta["box"]), dim=int(meta["dim"]),
-                         recipe=meta["recipe"], quality=meta["quality"], u_rel=u_rel)
-    glass = make_glass(**recipe)
-    meta = json.dumps(plain({"box": glass.box, "dim": glass.dim, "recipe": glass.recipe,
+        return _read_cached(path)
+    with cache.locked(path.with_suffix(".lock")):
+        if path.exists():  # made by another process while this one waited
+            return _read_cached(path)
+        glass = make_glass(**recipe)
+        meta = json.dumps(plain({"box": glass.box, "dim": glass.dim, "recipe": glass.recipe,
                                  "quality": glass.quality}))
-    import io
-    buf = io.BytesIO()
-    arrays = {"pos": glass.pos, "meta": np.array(meta)}
-    if glass.u_rel is not None:
-        arrays["u_rel"] = glass.u_rel
-    np.savez(buf, **arrays)
-    atomic.write_bytes(path, buf.getvalue())
+        arrays = {"pos": glass.pos, "meta": np.array(meta)}
+        if glass.u_rel is not None:
+            arrays["u_rel"] = glass.u_rel
+        with atomic.atomic_open(path, "wb") as fh:
+            np.savez(fh, **arrays)
     return glass
 
 

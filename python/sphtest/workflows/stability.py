@@ -651,7 +651,7 @@ def run_suite(suite, cases: list[Case], out_dir: Path, options) -> dict:
     start = time.perf_counter()
     # One case at a time in this process: a ceiling of threads is the cores, the engines' own count (0).
     threads = 0 if options.threads_ceiling else options.threads
-    ctx = Context(out_dir, cache=Path(options.cache) / "glasses", threads=threads, quiet=options.quiet)
+    ctx = Context(out_dir, cache=options.cache, threads=threads, quiet=options.quiet)
     records = [rec for case in cases for rec in run_case(case, ctx)]
     write_reports(records, cases, out_dir)
     return {"suite": suite.name, "kind": "stability", "description": suite.description, "path": suite.path,

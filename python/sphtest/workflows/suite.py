@@ -61,6 +61,7 @@ from ..engine.threads import available_cores, fit_jobs
 from ..io.files import read_text
 from ..errors import UserError
 from ..glass.quality import QUALITY_METRICS
+from ..io import cache as cache_mod
 from ..io.atomic import link_or_copy, write_text
 from ..scoring.judge import judge
 from . import suite_codes
@@ -438,30 +439,10 @@ def run_stage(name: str, argv: list, cwd: Path, log_dir: Path, timeout: float | 
 
 # ----------------------------------------------------------------------------- cache
 
-def default_cache(results_dir: Path) -> Path:
-    """``$SPHTEST_CACHE`` if set, else ``cache/`` beside the results folder."""
-    env = os.environ.get("SPHTEST_CACHE")
-    return Path(env) if env else Path(results_dir).resolve().parent / "cache"
-
-
 def recipe_key(kind: str, recipe: dict) -> str:
     """A short stable hash of a recipe (and the sphtest version that makes it)."""
     text = json.dumps({"kind": kind, "recipe": recipe, "version": __version__}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-
-@contextlib.contextmanager
-def _locked(path: Path):
-    """An exclusive lock on ``path`` (a file beside a cache entry) across processes."""
-    import fcntl
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "a") as fh:
-        fcntl.flock(fh, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 def cached_build(cache: Path, kind: str, recipe: dict, files: list[str], build, case_dir: Path) -> tuple[bool, StageResult | None]:
@@ -471,7 +452,7 @@ def cached_build(cache: Path, kind: str, recipe: dict, files: list[str], build, 
     leaves nothing in the cache. Returns (was cached, the build's result or None).
     """
     entry = cache / kind / recipe_key(kind, recipe)
-    with _locked(entry.with_suffix(".lock")):
+    with cache_mod.locked(entry.with_suffix(".lock")):
         hit = all((entry / f).is_file() for f in files)
         result = None
         if not hit:
@@ -652,7 +633,7 @@ class CaseRun:
             args = ["ic", recipe.pop("test")]
             for key, value in recipe.items():
                 args += [f"--{key}", _flag_value(value)]
-            args += ["--cache", self.cache / "glasses", "--quiet", "-o", IC_PREFIX]
+            args += ["--cache", self.cache, "--quiet", "-o", IC_PREFIX]
             self.cached_stage("ic", args, dict(case.ic), [IC_PREFIX + s for s in IC_SUFFIXES])
             return self.dir / f"{IC_PREFIX}.par", self.dir / f"{IC_PREFIX}.json", dict(case.set)
         parfile = Path(case.par)

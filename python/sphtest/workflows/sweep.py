@@ -45,6 +45,7 @@ from pathlib import Path
 
 from ..engine.threads import available_cores, fit_jobs
 from ..io.atomic import write_text
+from ..io.cache import root as cache_root
 from ..io.files import read_text
 from ..errors import UserError
 from .suite import (COST_COLUMNS, IC_OPTIONS, ChainOptions, _merge, case_from_table, flat_row, run_case, tomllib, write_results_csv)
@@ -220,12 +221,10 @@ def run_sweep(sweep: Sweep, out_dir, jobs: int | None = None, threads_per_job: i
 
     Returns every point's record in sweep order.
     """
-    from .suite import default_cache
-
     out_dir = Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
     jobs, tpj = jobs_and_threads(sweep, jobs, threads_per_job)
-    options = ChainOptions(cache=str(Path(cache).resolve() if cache else default_cache(out_dir)), threads=tpj,
+    options = ChainOptions(cache=str(cache_root(cache)), threads=tpj,
                            quiet=True, engine=engine)
     base_dir = str(Path(sweep.path).parent)
     records: dict[str, dict] = {}
