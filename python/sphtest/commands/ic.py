@@ -59,7 +59,8 @@ def _preset_help() -> str:
               help=f"sedov: blast energy in J (default {sedov.ENERGY_J:g}; per unit length in 2D, area in 1D).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the glasses' start positions.")
 @click.option("--cache", type=click.Path(file_okay=False), default=None, metavar="DIR",
-              help="Glass cache (default $SPHTEST_CACHE or ~/.cache/sphtest/glasses).")
+              help="sphtest's cache folder; glasses go to DIR/glasses, shared with suites and sweeps "
+                   "[default: $SPHTEST_CACHE, else $XDG_CACHE_HOME/sphtest, else ~/.cache/sphtest].")
 @click.option("--list", "list_presets", is_flag=True, help="List the presets with their particle counts and exit.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress output.")
 def command(test, prefix, preset, dim, resolution, inject, radius, count, energy, seed, cache, list_presets,
@@ -69,7 +70,8 @@ def command(test, prefix, preset, dim, resolution, inject, radius, count, energy
     PREFIX.tipsy is the gas (big-endian, temp in K, rho and hsmooth = fBall/2 from a
     density pass), PREFIX.par a pkdgrav3 2023 parameter file with the thesis's run
     settings (achInFile and achOutName are basenames: run it from PREFIX's folder;
-    1D/2D files are sphtest-only), PREFIX.json the scene sidecar for `sphtest compare`.
+    1D/2D files are sphtest-only), PREFIX.json the scene sidecar for `sphtest compare`,
+    PREFIX.param the units for pynbody (gasoline style: dKpcUnit, dMsolUnit, bComove).
     Glasses are relaxed once and cached by their recipe.
     """
     if list_presets:
@@ -90,6 +92,7 @@ def command(test, prefix, preset, dim, resolution, inject, radius, count, energy
         progress = _glass_progress(quiet or not sys.stderr.isatty())
         ic = b.build(seed=seed, cache=cache, glass_options={"progress": progress} if progress else None)
         files = common.write_ic(f"{prefix}{b.suffix}", ic)
-        _say(quiet, f"wrote {files.tipsy}, {files.par}, {files.json} ({time.perf_counter() - start:.1f} s)")
+        _say(quiet, f"wrote {files.tipsy}, {files.par}, {files.json}, {files.param} "
+                    f"({time.perf_counter() - start:.1f} s)")
     return 0
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ..io import atomic, tipsy
+from ..io import atomic, gasoline, tipsy
 from ..glass import make as G
 from ..errors import UserError
 from ..glass.quality import format_quality, infer_grid_shape, measure_density, quality
@@ -142,6 +142,7 @@ def _run_parfile(par_file, steps, out, quiet, threads):
                        "dDelta": s.delta, "damper": damper, "kernel": config.kernel, "n_smooth": config.n_smooth},
             "quality": q}
     atomic.write_text(G.sidecar_path(out), _json(side))
+    gasoline.write_param(out.with_suffix(""), s.units, gamma=s.gamma, mean_molecular_weight=s.mu, what=out.name)
     _say(quiet, f"wrote {out} and {G.sidecar_path(out)}")
     _say(quiet, "quality: " + format_quality(q))
     _figures(out, (pos, rho0), (pos_out, measure_density(pos_out, box, dim, threads=threads)), history, box, quiet)

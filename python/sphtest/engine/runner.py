@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import atomic, files, params as params_mod, tipsy
+from ..io import atomic, files, gasoline, params as params_mod, tipsy
 from . import outputs, parameters
 from .core import Engine, EngineConfig, StepInterrupted
 from ..errors import UserError
@@ -329,6 +329,8 @@ def _run_locked(s: RunSettings, restart: bool, say, stop: _StopRequest, writes) 
     if removed:
         say(f"removed {removed} snapshots of an earlier run of {s.outname}")
     snapshots = []
+    gasoline.write_param(Path(s.outname), s.units, gamma=s.gamma, mean_molecular_weight=s.mu,
+                         what=f"{Path(s.outname).name}.NNNNN")
 
     def write_snapshot(step):
         path = outputs.snapshot_path(s.outname, step)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import atomic, cache, files, tipsy
+from ..io import atomic, cache, files, gasoline, tipsy
 from ..engine import Engine, EngineConfig
 from ..errors import UserError
 from ..io.jsonsafe import plain
@@ -504,6 +504,8 @@ def write_glass(path, glass: Glass, temperature: float, units: Units, gamma: flo
         "recipe": glass.recipe, "quality": glass.quality,
     }
     atomic.write_text(sidecar_path(path), json.dumps(plain(side), indent=2) + "\n")
+    gasoline.write_param(Path(path).with_suffix(""), units, gamma=gamma, mean_molecular_weight=mu,
+                         what=Path(path).name)
 
 
 def infer_box(pos, dim: int):

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..glass import make as glass_mod
-from ..io import atomic, params, tipsy
+from ..io import atomic, gasoline, params, tipsy
 from ..engine import Engine, EngineConfig
 from ..errors import UserError
 from ..io.jsonsafe import plain
@@ -37,19 +37,20 @@ def run_n_smooth(dim: int) -> float:
 
 @dataclass(frozen=True)
 class ICFiles:
-    """The three files of an IC."""
+    """The files of an IC: the triple, and the units for pynbody (``sphtest.io.gasoline``)."""
 
     tipsy: Path
     par: Path
     json: Path
+    param: Path
 
 
 def ic_paths(prefix) -> ICFiles:
-    """``PREFIX.tipsy``, ``PREFIX.par``, ``PREFIX.json``."""
+    """``PREFIX.tipsy``, ``PREFIX.par``, ``PREFIX.json``, ``PREFIX.param``."""
     prefix = Path(prefix)
     if not prefix.name or prefix.name in (".", ".."):
         raise UserError(f"-o: {str(prefix)!r} has no file name; expected a prefix such as runs/sod")
-    return ICFiles(*(prefix.with_name(prefix.name + ext) for ext in (".tipsy", ".par", ".json")))
+    return ICFiles(*(prefix.with_name(prefix.name + ext) for ext in (".tipsy", ".par", ".json", ".param")))
 
 
 # -- positions ----------------------------------------------------------------------------
@@ -238,7 +239,7 @@ def gas_snapshot(pos, mass, temp, gamma: float, box, dim: int, n_smooth=None):
 
 
 def write_ic(prefix, ic: IC) -> ICFiles:
-    """Write ``PREFIX.tipsy``, ``PREFIX.par`` (2023 dialect) and ``PREFIX.json`` atomically.
+    """Write ``PREFIX.tipsy``, ``PREFIX.par`` (2023 dialect), ``PREFIX.json`` and ``PREFIX.param`` atomically.
 
     achInFile and achOutName are basenames, so the run is started in the prefix's folder.
     """
@@ -253,4 +254,7 @@ def write_ic(prefix, ic: IC) -> ICFiles:
     tipsy.write(files.tipsy, ic.snapshot, byteorder="big")
     atomic.write_text(files.par, text)
     write_scene(files.json, scene)
+    gasoline.write_param(prefix, Units.from_params(values), gamma=values["dConstGamma"],
+                         mean_molecular_weight=values.get("dMeanMolWeight", MEAN_MOLECULAR_WEIGHT),
+                         what=files.tipsy.name)
     return files
