@@ -335,7 +335,11 @@ def test_we_read_what_pynbody_writes(tmp_path):
     snap = tipsy.read(path)
     assert (snap.n_gas, snap.n_dark, snap.n_star) == (10, 4, 0)
     assert snap.byteorder == "big"  # pynbody writes new snapshots big-endian on little-endian hosts
-    assert snap.time == pytest.approx(1.5)
+    # pynbody 2.0.0 (the last for Python 3.10) writes 1.0 for a plain float time; later ones the time.
+    written = np.frombuffer(path.read_bytes()[:8], dtype=">f8")[0]
+    assert snap.time == written
+    if tuple(int(v) for v in pynbody.__version__.split(".")[:2]) >= (2, 1):
+        assert snap.time == pytest.approx(1.5)
     assert np.allclose(snap.gas_pos(), pos[:10], atol=1e-7)
     assert np.allclose(np.column_stack([snap.dark[c] for c in "xyz"]), pos[10:], atol=1e-7)
     assert np.allclose(snap.gas["rho"], np.asarray(sim.gas["rho"]))
