@@ -89,11 +89,15 @@ def test_restart_equals_uninterrupted_run(tmp_path, monkeypatch):
     par = reference_and_twin(tmp_path, monkeypatch, n_steps=12)
     settings = runner.settings_from(params.load(par, require_infile=True))
 
-    def interrupt(line):  # SIGTERM arrives during step 6
-        if line.startswith("step 6/"):
-            os.kill(os.getpid(), signal.SIGTERM)
+    class Interrupt:  # a step display on which SIGTERM arrives during step 6
+        def start(self, total, initial=0):
+            pass
 
-    res = runner.run(settings, progress=interrupt)
+        def set(self, step, **info):
+            if step == 6:
+                os.kill(os.getpid(), signal.SIGTERM)
+
+    res = runner.run(settings, steps=Interrupt())
     assert res.exit_code == 143 and res.steps_done == 6
     assert os.path.exists("sod1d.chk.npz")
     res = runner.run(settings, restart=True)

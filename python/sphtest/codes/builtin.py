@@ -65,11 +65,13 @@ def settings(parfile, overrides=None, *, dialect: str | None = None, threads: in
     return runner.settings_from(par, threads=threads, command=list(overrides or ()))
 
 
-def run(run_settings, *, restart: bool = False, progress=None):
-    """Run in this process (``runner.run``): snapshots, log, per-step records; returns ``runner.RunResult``."""
+def run(run_settings, *, restart: bool = False, progress=None, steps=None):
+    """Run in this process (``runner.run``): snapshots, log, per-step records; returns ``runner.RunResult``.
+
+    ``progress(line)`` receives messages, ``steps`` (a ``sphtest.progress.Progress``) counts the steps."""
     from ..engine import runner
 
-    return runner.run(run_settings, restart=restart, progress=progress)
+    return runner.run(run_settings, restart=restart, progress=progress, steps=steps)
 
 
 def command(parfile, threads: int = 0) -> list[str]:

@@ -1,13 +1,13 @@
 """``sphtest ic``: write a test's initial conditions as PREFIX.tipsy + PREFIX.par + PREFIX.json."""
 from __future__ import annotations
 
-import sys
 import time
 
 import click
 
 from .. import problems
 from ..errors import UserError
+from ..progress import Progress
 from ..problems import common, presets
 from ..problems.sedov import ic as sedov
 from . import SHORT_HELP
@@ -18,17 +18,23 @@ def _say(quiet: bool, text: str) -> None:
         click.echo(text, err=True)
 
 
-def _glass_progress(quiet: bool):
-    """Relaxation progress on stderr: one line every 50 steps."""
-    if quiet:
-        return None
-    start = time.perf_counter()
+class _GlassProgress:
+    """A progress display per glass the IC relaxes (one read from the cache shows none)."""
 
-    def report(row):
-        if row["step"] % 50 == 0:
-            click.echo(f"  glass: step {row['step']}, vrms {row['vrms']:.3g}, density noise "
-                       f"{row['density_noise']:.3g} ({time.perf_counter() - start:.0f} s)", err=True)
-    return report
+    def __init__(self):
+        self.bar, self.count = None, 0
+
+    def __call__(self, row):
+        if row["step"] == 0:
+            self.close()
+            self.count += 1
+            self.bar = Progress(row.get("steps"), f"relaxing glass {self.count}", "step")
+        self.bar.set(row["step"], noise=f"{100 * row['density_noise']:.2f} %", vrms=f"{row['vrms']:.2g}")
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
 
 
 def _preset_help() -> str:
@@ -62,7 +68,7 @@ def _preset_help() -> str:
               help="sphtest's cache folder; glasses go to DIR/glasses, shared with suites and sweeps "
                    "[default: $SPHTEST_CACHE, else $XDG_CACHE_HOME/sphtest, else ~/.cache/sphtest].")
 @click.option("--list", "list_presets", is_flag=True, help="List the presets with their particle counts and exit.")
-@click.option("-q", "--quiet", is_flag=True, help="No progress output.")
+@click.option("-q", "--quiet", is_flag=True, help="No progress output (a bar per glass relaxed, with its ETA).")
 def command(test, prefix, preset, dim, resolution, inject, radius, count, energy, seed, cache, list_presets,
             quiet):
     """Write the initial conditions of TEST (sod, sedov, ...) as the thesis built them.
@@ -89,8 +95,12 @@ def command(test, prefix, preset, dim, resolution, inject, radius, count, energy
         start = time.perf_counter()
         _say(quiet, f"{test} {b.preset.name}: {b.dim}D, resolution {b.resolution}, "
                     f"{b.layout().n_particles} particles")
-        progress = _glass_progress(quiet or not sys.stderr.isatty())
-        ic = b.build(seed=seed, cache=cache, glass_options={"progress": progress} if progress else None)
+        progress = None if quiet else _GlassProgress()
+        try:
+            ic = b.build(seed=seed, cache=cache, glass_options={"progress": progress} if progress else None)
+        finally:
+            if progress:
+                progress.close()
         files = common.write_ic(f"{prefix}{b.suffix}", ic)
         _say(quiet, f"wrote {files.tipsy}, {files.par}, {files.json}, {files.param} "
                     f"({time.perf_counter() - start:.1f} s)")

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import io
-import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -17,6 +16,7 @@ from ..errors import UserError
 from ..glass.quality import format_quality, infer_grid_shape, measure_density, quality
 from ..io.jsonsafe import plain
 from ..io.units import Units
+from ..progress import Progress
 from . import SHORT_HELP
 
 
@@ -28,30 +28,13 @@ def _numbers(text, name, kind=float):
     return values
 
 
-class _Progress:
-    """Step, noise and vrms on the terminal (one overwritten line on a tty, else every ~5 %)."""
+def _progress(steps: int, quiet: bool) -> tuple[Progress, object]:
+    """The display and the per-step callback of ``glass.relax``: noise and vrms after the count."""
+    bar = Progress(steps, "relax", "step", quiet=quiet)
 
-    def __init__(self, steps: int, quiet: bool):
-        self.steps, self.quiet = steps, quiet
-        self.tty = sys.stderr.isatty()
-        self.every = max(1, steps // 20)
-
-    def __call__(self, row):
-        if self.quiet:
-            return
-        step = row["step"]
-        text = (f"step {step:5d}/{self.steps}  t = {row['time']:.4g}  density noise (relax kernel) "
-                f"{100 * row['density_noise']:.3f} %  vrms {row['vrms']:.3g}")
-        if self.tty:
-            click.echo("\r" + text, nl=False, err=True)
-            if step == self.steps:
-                click.echo("", err=True)
-        elif step % self.every == 0 or step == self.steps:
-            click.echo(text, err=True)
-
-    def done(self):
-        if not self.quiet and self.tty:
-            click.echo("", err=True)
+    def report(row):
+        bar.set(row["step"], noise=f"{100 * row['density_noise']:.3f} %", vrms=f"{row['vrms']:.3g}")
+    return bar, report
 
 
 def _say(quiet, text):
@@ -124,10 +107,10 @@ def _run_parfile(par_file, steps, out, quiet, threads):
     _say(quiet, f"{s.parfile}: {len(mass)} particles from {s.infile}, box {' x '.join(f'{b:g}' for b in box)} "
                 f"(from the parameter file), {s.n_steps} steps of dDelta {s.delta:g}, damper {damper:g}")
     rho0 = measure_density(pos, box, dim, threads=threads)
-    progress = _Progress(s.n_steps, quiet)
-    pos_out, history, eng = G.relax(pos, box, dim, steps=s.n_steps, dDelta=s.delta, damper=damper, config=config,
-                                    u=u, u0=None, mass=mass, vel=vel, progress=progress, threads=threads)
-    progress.done()
+    bar, progress = _progress(s.n_steps, quiet)
+    with bar:
+        pos_out, history, eng = G.relax(pos, box, dim, steps=s.n_steps, dDelta=s.delta, damper=damper, config=config,
+                                        u=u, u0=None, mass=mass, vel=vel, progress=progress, threads=threads)
     state = eng.state()
     temp = s.units.T_from_u(state["u"], s.gamma, s.mu)
     c0 = float(np.mean(state["sound"]))
@@ -297,11 +280,12 @@ def _relax_and_write(start: _StartSet, settings: dict, out: Path, units: Units, 
                 f"damper {settings['damper']:g}, kernel {settings['kernel']} nSmooth {settings['n_smooth']:g}, "
                 f"isentrope every {settings['isentrope_every'] or 'never'}")
     rho0 = measure_density(start.pos, box, dim, threads=threads)
-    progress = _Progress(settings["steps"], quiet)
     relax_args = {k: settings[k] for k in ("steps", "dDelta", "damper", "kernel", "n_smooth", "gamma", "alpha",
                                            "beta", "isentrope_every", "stop_at", "u0")}
-    pos, history, eng = G.relax(start.pos, box, dim, **relax_args, vel=start.vel, progress=progress, threads=threads)
-    progress.done()
+    bar, progress = _progress(settings["steps"], quiet)
+    with bar:
+        pos, history, eng = G.relax(start.pos, box, dim, **relax_args, vel=start.vel, progress=progress,
+                                    threads=threads)
     u_rel = eng.get("u") / u0
     q = quality(pos, box, dim, temperature=u_rel, grid_shape=start.grid_shape, vel=eng.get("vel")[:, :dim],
                 sound_speed=G.sound_speed(u0, gamma), threads=threads)

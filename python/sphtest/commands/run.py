@@ -11,6 +11,7 @@ import click
 
 from ..io import params as params_mod
 from ..errors import UserError
+from ..progress import Progress
 from . import SHORT_HELP, help_if_first_is_h
 
 
@@ -42,7 +43,8 @@ from . import SHORT_HELP, help_if_first_is_h
               help="A driver's own option (repeatable), e.g. pkdgrav3's softening=file (see docs/codes/).")
 @click.option("--ic", "sidecar", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="The IC's sidecar for another code [default: <achInFile stem>.json].")
-@click.option("--quiet", "-q", is_flag=True, help="No progress lines (for CI).")
+@click.option("--quiet", "-q", is_flag=True,
+              help="No progress (a bar with rate and ETA on a terminal, a line every 10 % otherwise).")
 def command(parfile, overrides, sets, dialect, threads, restart, engine_cmd, code, code_paths, budget, stall,
             code_options, sidecar, quiet):
     """Run PARFILE (pkdgrav3 style) and write Tipsy snapshots and a log.
@@ -83,7 +85,8 @@ def command(parfile, overrides, sets, dialect, threads, restart, engine_cmd, cod
     say = None if quiet else (lambda line: click.echo(line, err=True))
     settings = builtin.settings(parfile, tokens, dialect=dialect, threads=threads,
                                 warn=say and (lambda text: say(f"sphtest: warning: {text}")))
-    result = builtin.run(settings, restart=restart, progress=say)
+    with Progress(None, f"run {parfile.name}", "step", quiet=quiet) as steps:
+        result = builtin.run(settings, restart=restart, progress=steps.write, steps=steps)
     if not quiet:
         click.echo(f"{result.steps_done} steps, {len(result.snapshots)} snapshots, "
                    f"{result.wall_seconds:.1f} s", err=True)

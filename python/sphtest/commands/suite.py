@@ -10,6 +10,7 @@ import click
 from ..errors import UserError
 from ..io.atomic import write_text
 from ..io.cache import root as cache_root
+from ..progress import Progress
 from . import SHORT_HELP
 
 
@@ -59,7 +60,9 @@ def _parse_max(items) -> dict:
               help="sphtest's cache of glasses and ICs, shared with `sphtest ic` [default: $SPHTEST_CACHE, "
                    "else $XDG_CACHE_HOME/sphtest, else ~/.cache/sphtest].")
 @click.option("--list", "list_only", is_flag=True, help="List the built-in suites (or NAME's cases) and exit.")
-@click.option("--quiet", "-q", is_flag=True, help="Only the summary table (for CI).")
+@click.option("--quiet", "-q", is_flag=True,
+              help="Only the summary table (for CI); else progress: the cases done, each running case's stage "
+                   "and step, a bar with ETA on a terminal, a line every 30 s otherwise.")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Also write the case records (stability: case x variant) to this file.")
 def command(name, out_dir, cases, maxes, engine, code, code_paths, budget, stall, code_options, reference,
@@ -126,7 +129,9 @@ def command(name, out_dir, cases, maxes, engine, code, code_paths, budget, stall
                                      engine=engine, max_bounds=_parse_max(maxes), quiet=quiet, code=code,
                                      code_paths=tuple(str(p) for p in code_paths), budget=budget, stall=stall,
                                      reference=reference_seconds, code_options=tuple(code_options))
-    summary = suite_mod.run_suite(suite, out_dir, options, only=list(cases) or None, jobs=jobs, threads=threads)
+    with Progress(None, f"suite {suite.name}", "case", quiet=quiet) as watch:
+        summary = suite_mod.run_suite(suite, out_dir, options, only=list(cases) or None, jobs=jobs, threads=threads,
+                                      watch=watch)
     if json_path is not None:
         write_text(json_path, json.dumps(summary["cases"], indent=1, default=str) + "\n")
     click.echo(suite_mod.summary_text(summary), nl=False)

@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from . import SHORT_HELP
+from ..progress import Progress
 
 
 @click.command("sweep", short_help=SHORT_HELP["sweep"])
@@ -25,7 +26,9 @@ from . import SHORT_HELP
 @click.option("--engine", default=None, metavar="'CMD {par}'", help="Run the points on another code.")
 @click.option("--retry-errors", is_flag=True, help="Run again the points that finished with an error.")
 @click.option("--list", "list_only", is_flag=True, help="List the points (and their folders) and exit.")
-@click.option("--quiet", "-q", is_flag=True, help="No progress lines.")
+@click.option("--quiet", "-q", is_flag=True,
+              help="No progress (points done, each running point's stage and step; a bar with ETA on a "
+                   "terminal, a line every 30 s otherwise).")
 def command(sweep_file, out_dir, jobs, threads_per_job, scheduler, cache, engine, retry_errors, list_only, quiet):
     """Run the points of SWEEP.toml (a [base] case and a [grid] / [[point]] list of overrides).
 
@@ -53,9 +56,10 @@ def command(sweep_file, out_dir, jobs, threads_per_job, scheduler, cache, engine
             click.echo(f"{point.name:40s} {point.overrides}")
         return 0
     out_dir = out_dir or Path("sphtest-results") / f"sweep-{sweep.name}"
-    say = None if quiet else (lambda line: click.echo(line, err=True))
-    records = sweep_mod.run_sweep(sweep, out_dir, jobs=jobs, threads_per_job=threads_per_job, scheduler=scheduler,
-                                  cache=cache, retry_errors=retry_errors, progress=say, engine=engine)
+    with Progress(None, f"sweep {sweep.name}", "point", quiet=quiet) as watch:
+        records = sweep_mod.run_sweep(sweep, out_dir, jobs=jobs, threads_per_job=threads_per_job,
+                                      scheduler=scheduler, cache=cache, retry_errors=retry_errors, progress=watch,
+                                      engine=engine)
     verdicts = [r["verdict"] for r in records]
     counts = ", ".join(f"{verdicts.count(v)} {v}" for v in ("pass", "fail", "error") if verdicts.count(v))
     click.echo(f"sweep {sweep.name}: {len(records)} points ({counts}); table {out_dir / 'results.csv'}")

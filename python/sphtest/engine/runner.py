@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import shlex
 import signal
 import time as _time
@@ -291,8 +290,9 @@ class RunResult:
     records: list = field(default_factory=list)
 
 
-def run(s: RunSettings, *, restart: bool = False, progress=None) -> RunResult:
-    """Run the parameter file; ``progress(line)`` receives human-readable progress."""
+def run(s: RunSettings, *, restart: bool = False, progress=None, steps=None) -> RunResult:
+    """Run the parameter file; ``progress(line)`` receives messages (snapshots written, a
+    restart, a stop), ``steps`` (a ``sphtest.progress.Progress``) counts the base steps."""
     say = progress or (lambda line: None)
 
     def writes(step):
@@ -305,10 +305,10 @@ def run(s: RunSettings, *, restart: bool = False, progress=None) -> RunResult:
     with _StopRequest() as stop, outputs.OutputLock(s.outname, s.overwrite, restart) as lock:
         for path in lock.remove_stale_temporaries():
             say(f"removed {path}, left by a killed write")
-        return _run_locked(s, restart, say, stop, writes)
+        return _run_locked(s, restart, say, stop, writes, steps)
 
 
-def _run_locked(s: RunSettings, restart: bool, say, stop: _StopRequest, writes) -> RunResult:
+def _run_locked(s: RunSettings, restart: bool, say, stop: _StopRequest, writes, steps) -> RunResult:
     template, pos, vel, mass, u = load_initial_conditions(s.infile, s)
     s.fingerprint["initial conditions (SHA-256)"] = file_digest(s.infile)
     eng = Engine(pos, vel, mass, u, s.engine, time=template.time)
@@ -336,7 +336,8 @@ def _run_locked(s: RunSettings, restart: bool, say, stop: _StopRequest, writes) 
         path = outputs.snapshot_path(s.outname, step)
         tipsy.write(path, snapshot_of(eng, s, template))
         snapshots.append(path)
-        say(f"wrote {path}")
+        if steps is None or s.n_steps == 0:  # with a step display the newest snapshot is shown on it
+            say(f"wrote {path}")
 
     if s.n_steps == 0:
         write_snapshot(0)  # pkdgrav3 -n 0: density, smoothing length and temperature only
@@ -362,6 +363,8 @@ def _run_locked(s: RunSettings, restart: bool, say, stop: _StopRequest, writes) 
         say(f"{name}: stopped after step {done}; checkpoint {path}; continue with {_restart_hint(s, s.command)}")
         return RunResult(snapshots, done, 128 + stop.signum, _time.perf_counter() - t_start, records)
 
+    if steps is not None:
+        steps.start(s.n_steps, initial=start_step)
     try:
         if not restart:
             log.write(f"# {LOG_COLUMNS}\n")
@@ -377,10 +380,9 @@ def _run_locked(s: RunSettings, restart: bool, say, stop: _StopRequest, writes) 
                 log.write(log_line(eng, rec.wall_seconds) + "\n")
             if s.out_interval > 0 and writes(step):
                 write_snapshot(step)
-            elapsed = _time.perf_counter() - t_start
-            rate = (step - start_step) / elapsed if elapsed > 0 else math.inf
-            say(f"step {step}/{s.n_steps}  t = {eng.time:.6g}  dt {rec.dt_min:.3g}..{rec.dt_max:.3g}  "
-                f"rungs {len(rec.rung_histogram)}  {rate:.2f} steps/s  ETA {(s.n_steps - step) / rate:.0f} s")
+            if steps is not None:
+                steps.set(step, t=f"{eng.time:.5g}", dt=f"{rec.dt_min:.2g}..{rec.dt_max:.2g}",
+                          rungs=len(rec.rung_histogram), wrote=snapshots[-1].name if snapshots else "-")
             if s.check_interval > 0 and step % s.check_interval == 0:
                 checkpoint()
             if stop.requested() and step < s.n_steps:

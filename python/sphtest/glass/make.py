@@ -267,7 +267,7 @@ def relax(pos, box, dim, *, steps, dDelta, damper, kernel=0, n_smooth=None, gamm
     nSmooth 32 in 3D), checked every ``measure_every`` steps when it differs from
     the relaxation kernel. ``mass`` defaults to unit mean density. ``config``, if
     given, replaces the individual engine settings (a parameter file's).
-    ``progress(row)`` is called after every step. Returns (pos, history, engine);
+    ``progress(row)`` is called after every step (the row and ``steps``, the count). Returns (pos, history, engine);
     history rows have the keys of :data:`HISTORY_COLUMNS`, row 0 the start state.
     """
     pos = np.asarray(pos, dtype=np.float64)
@@ -304,8 +304,8 @@ def relax(pos, box, dim, *, steps, dDelta, damper, kernel=0, n_smooth=None, gamm
         return None
 
     history = [_row(eng, dim, None, measured_noise(force=True))]
-    if progress:
-        progress(history[0])
+    if progress:  # each row with the step count, so a display can show the total
+        progress(dict(history[0], steps=steps))
     for _ in range(steps):
         rec = eng.step(dDelta)
         if isentrope_every and eng.raw.steps_done % isentrope_every == 0:
@@ -313,7 +313,7 @@ def relax(pos, box, dim, *, steps, dDelta, damper, kernel=0, n_smooth=None, gamm
         row = _row(eng, dim, rec, measured_noise())
         history.append(row)
         if progress:
-            progress(row)
+            progress(dict(row, steps=steps))
         if targets and _met(targets, row):
             break
     return eng.get("pos")[:, :dim], history, eng

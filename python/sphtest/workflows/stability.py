@@ -123,12 +123,15 @@ class Context:
     cache: object = None
     threads: int = 0
     quiet: bool = False
+    watch: object = None               # a sphtest.progress.Progress over the variants, if any
     _ics: dict = field(default_factory=dict)
     # {case: [(variant, Score, observed, detector text)]}: the scored variants a pair figure draws.
     scored: dict = field(default_factory=dict)
 
     def say(self, line: str) -> None:
-        if not self.quiet:
+        if self.watch is not None:
+            self.watch.write(line)
+        elif not self.quiet:
             print(line, file=sys.stderr, flush=True)
 
     def folder(self, case: Case, variant: Variant) -> Path:
@@ -605,10 +608,16 @@ def run_case(case: Case, ctx: Context, variants=None) -> list[dict]:
         if variants is not None and variant.name not in variants:
             continue
         start = time.perf_counter()
+        key = f"{case.name}/{variant.name}"
+        if ctx.watch is not None:
+            ctx.watch.running(key, lambda: f"{time.perf_counter() - start:.0f} s")
         try:
             out = case.run(case, variant, ctx)
         except UserError as err:
             out = Outcome("error", None, {}, {"error": str(err)})
+        finally:
+            if ctx.watch is not None:
+                ctx.watch.done(key)
         seconds = time.perf_counter() - start
         record = {"case": case.name, "variant": variant.name, "expected": variant.expected,
                   "observed": out.observed, "detector": case.detector, "value": out.value,
@@ -619,6 +628,8 @@ def run_case(case: Case, ctx: Context, variants=None) -> list[dict]:
         ctx.say(f"{case.name:18s} {variant.name:18s} expected {variant.expected:6s} observed {out.observed:6s} "
                 f"{case.detector} = {format_cell(out.value)} (threshold {format_cell(case.threshold)})  "
                 f"{'ok' if record['ok'] else 'NOT OK'}  {seconds:.1f} s")
+        if ctx.watch is not None:
+            ctx.watch.update(1)
     return records
 
 
@@ -640,10 +651,11 @@ def cases_from_tables(path, tables: list) -> list[Case]:
     return cases
 
 
-def run_suite(suite, cases: list[Case], out_dir: Path, options) -> dict:
+def run_suite(suite, cases: list[Case], out_dir: Path, options, watch=None) -> dict:
     """Run ``cases`` of a stability suite into ``out_dir`` and write the reports; returns the suite's summary.
 
     The verdict is "pass" when every variant's detector gave its expected verdict.
+    ``watch`` (a ``sphtest.progress.Progress``) counts the variants and shows the running one.
     """
     if options.engine or options.max_bounds:
         raise UserError(f"suite {suite.name}: --engine/--max: the stability suite runs the built-in engine step "
@@ -651,7 +663,9 @@ def run_suite(suite, cases: list[Case], out_dir: Path, options) -> dict:
     start = time.perf_counter()
     # One case at a time in this process: a ceiling of threads is the cores, the engines' own count (0).
     threads = 0 if options.threads_ceiling else options.threads
-    ctx = Context(out_dir, cache=options.cache, threads=threads, quiet=options.quiet)
+    if watch is not None:
+        watch.start(sum(len(c.variants) for c in cases))
+    ctx = Context(out_dir, cache=options.cache, threads=threads, quiet=options.quiet, watch=watch)
     records = [rec for case in cases for rec in run_case(case, ctx)]
     write_reports(records, cases, out_dir)
     return {"suite": suite.name, "kind": "stability", "description": suite.description, "path": suite.path,

@@ -502,9 +502,32 @@ def _read_json(path: Path):
         return json.load(fh)
 
 
-def _progress(options: ChainOptions, case: Case, text: str) -> None:
-    if not options.quiet:
-        print(f"[{case.name}] {text}", file=sys.stderr, flush=True)
+def _steps_done(case_dir: Path) -> int:
+    """Base steps the case's run has finished: lines of its ``.steps.jsonl`` so far."""
+    try:
+        with open(case_dir / f"{IC_PREFIX}.steps.jsonl", "rb") as fh:
+            return fh.read().count(b"\n")
+    except OSError:
+        return 0
+
+
+def _steps_total(case_dir: Path) -> int | None:
+    """The run's nSteps, from the check stage's JSON (None when check did not run)."""
+    try:
+        value = _read_json(case_dir / "logs" / "check.out")["parameters"]["nSteps"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    value = value[0] if isinstance(value, list) and value else value
+    return value if isinstance(value, int) else None
+
+
+def _stage_text(name: str, case_dir: Path, started: float) -> str:
+    """What a running stage is doing, for a progress display: ``run 23/60 steps, 12 s``."""
+    text = name
+    if name == "run":
+        total = _steps_total(case_dir)
+        text += f" {_steps_done(case_dir)}{f'/{total}' if total else ''} steps"
+    return f"{text}, {time.monotonic() - started:.0f} s"
 
 
 class StageFailed(Exception):
@@ -535,8 +558,8 @@ def judge_records(records: list[dict], bounds: dict, preset_bounds: bool = False
 class CaseRun:
     """One case's chain in its folder: the stages run so far and the record they fill."""
 
-    def __init__(self, case: Case, case_dir, options: ChainOptions):
-        self.case, self.options = case, options
+    def __init__(self, case: Case, case_dir, options: ChainOptions, watch=None):
+        self.case, self.options, self.watch = case, options, watch
         self.dir = Path(case_dir).resolve()
         self.logs = self.dir / "logs"
         self.logs.mkdir(parents=True, exist_ok=True)
@@ -558,11 +581,12 @@ class CaseRun:
     def stage(self, name: str, argv: list, cwd: Path | None = None, log_dir: Path | None = None,
               ok_codes=(0,), check: bool = True) -> StageResult:
         """Run one verb; a failed one (exit not in ``ok_codes``) ends the case with its error, if ``check``."""
-        _progress(self.options, self.case, f"{name} ...")
+        if self.watch is not None:
+            started = time.monotonic()
+            self.watch.running(self.case.name, lambda: _stage_text(name, self.dir, started))
         res = run_stage(name, argv, cwd or self.dir, log_dir or self.logs,
                         timeout=self.case.timeout or self.options.timeout, threads=self.threads)
         self.stages[name] = res
-        _progress(self.options, self.case, f"{name}: {'ok' if res.ok else res.error} ({res.wall_seconds:.1f} s)")
         if check and res.returncode not in ok_codes:
             raise StageFailed(res.error)
         return res
@@ -575,7 +599,6 @@ class CaseRun:
                                 self.dir)
         if hit:
             self.stages[name] = StageResult(name, argv, 0, 0.0, 0.0, 0.0, cached=True)
-            _progress(self.options, self.case, f"{name}: cached")
         elif not res.ok:
             raise StageFailed(res.error)
 
@@ -601,6 +624,8 @@ class CaseRun:
                                  if p.is_file() and p.suffix in (".png", ".json", ".csv", ".out", ".err", ".par",
                                                                   ".log", ".jsonl"))
         write_text(self.dir / "record.json", json.dumps(record, indent=1, default=str))
+        if self.watch is not None:
+            self.watch.done(self.case.name)
         return record
 
     # -- the stages ---------------------------------------------------------------------
@@ -732,14 +757,16 @@ class CaseRun:
                                                 self.dir / "figures" / "analytic.png"))
 
 
-def run_case(case: Case, case_dir, options: ChainOptions) -> dict:
+def run_case(case: Case, case_dir, options: ChainOptions, watch=None) -> dict:
     """Run one case's chain in ``case_dir`` and return its record (also written to ``record.json``).
 
     The record: case, kind, scene, parameters, n_particles, metrics (of the last
     compared snapshot), records (every compared snapshot), bounds, verdict
     ("pass", "fail" or "error"), failed, error, stages {name: cost}, cost, files.
+    ``watch`` (a ``sphtest.progress.Progress``) is told which stage runs, and for
+    the run stage its step.
     """
-    chain = CaseRun(case, case_dir, options)
+    chain = CaseRun(case, case_dir, options, watch)
     try:
         chain.glass() if case.kind == "glass" else chain.scene_chain()
     except StageFailed as failed:
@@ -791,6 +818,13 @@ def selected_cases(suite: Suite, only: list[str] | None) -> list:
     return [c for c in cases if c.name in only or getattr(c, "group", None) in only]
 
 
+def case_line(rec: dict) -> str:
+    """One line saying how a case ended: ``sod-1d: PASS in 4.7 s``, with what failed."""
+    wall = rec.get("cost", {}).get("total_wall_seconds") or 0.0
+    why = rec.get("error") or ", ".join(rec.get("failed", []))
+    return f"{rec['case']}: {rec['verdict'].upper()} in {wall:.1f} s" + (f" ({why})" if why else "")
+
+
 def summary_text(summary: dict) -> str:
     """The table a finished suite prints: per case (chain) or per case and variant (stability)."""
     if summary.get("kind") == "stability":
@@ -809,7 +843,7 @@ def jobs_and_threads(suite: Suite, cases, jobs: int | None = None, threads: int 
 
 
 def run_suite(suite: Suite, out_dir, options: ChainOptions, only: list[str] | None = None,
-              jobs: int | None = None, threads: int | None = None) -> dict:
+              jobs: int | None = None, threads: int | None = None, watch=None) -> dict:
     """Run the suite's cases (those named in ``only``, if given) and write the results folder.
 
     ``jobs``/``threads``: the user's (None: the suite's, fitted to the cores by
@@ -817,6 +851,7 @@ def run_suite(suite: Suite, out_dir, options: ChainOptions, only: list[str] | No
     user nor the suite names them they are each case's ceiling, not its count).
     Writes ``<out>/<case>/...``, ``summary.json``, ``results.csv``, ``summary.txt`` and
     ``index.html``. Returns the summary {suite, verdict, cases: [records], orders}.
+    ``watch`` (a ``sphtest.progress.Progress``) counts the cases and shows the running ones.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -829,12 +864,18 @@ def run_suite(suite: Suite, out_dir, options: ChainOptions, only: list[str] | No
             raise UserError(f"--code {options.code}: the stability suite runs variants of sphtest's engine "
                             "(its own switches); expected a chain suite (smoke, convergence, thesis) or a file")
         from . import stability
-        return stability.run_suite(suite, cases, out_dir, options)
+        return stability.run_suite(suite, cases, out_dir, options, watch)
     start = time.perf_counter()
 
+    if watch is not None:
+        watch.start(len(cases))
+
     def one(case: Case) -> dict:
-        rec = run_case(case, out_dir / case.name, options)
+        rec = run_case(case, out_dir / case.name, options, watch)
         rec["orders"] = case.orders
+        if watch is not None:
+            watch.write(case_line(rec))
+            watch.update(1)
         return rec
 
     if jobs == 1:

@@ -168,10 +168,11 @@ def finished(point_dir: Path, overrides: dict) -> dict | None:
     return rec if rec.get("overrides") == json.loads(json.dumps(overrides)) else None
 
 
-def run_point(point: Point, point_dir, options: ChainOptions, base_dir: str) -> dict:
+def run_point(point: Point, point_dir, options: ChainOptions, base_dir: str, watch=None) -> dict:
     """Run one point from scratch in ``point_dir``; write and return its record (``point.json``).
 
-    Top level and picklable, so a Dask worker can run it. Any failure, including
+    Top level and picklable, so a Dask worker can run it (``watch``, a progress
+    display, only in this process: ``run_case``'s). Any failure, including
     a bad parameter that makes a verb refuse the file, becomes verdict "error"
     with the message; it never raises.
     """
@@ -181,7 +182,7 @@ def run_point(point: Point, point_dir, options: ChainOptions, base_dir: str) -> 
     start = time.perf_counter()
     try:
         case = case_from_table(point.table, "sweep", f"point {point.name}", base_dir=Path(base_dir))
-        rec = run_case(case, point_dir, options)
+        rec = run_case(case, point_dir, options, watch)
     except Exception as exc:  # noqa: BLE001 - recorded, the sweep goes on
         rec = {"case": point.name, "verdict": "error", "error": f"{type(exc).__name__}: {exc}",
                "parameters": dict(point.overrides), "scene": {}, "metrics": {}, "cost": {}, "traceback": traceback.format_exc()}
@@ -219,7 +220,9 @@ def run_sweep(sweep: Sweep, out_dir, jobs: int | None = None, threads_per_job: i
               progress=None, engine: str | None = None) -> list[dict]:
     """Run every unfinished point (locally with ``jobs`` at once, or on a Dask scheduler); write the table.
 
-    Returns every point's record in sweep order.
+    ``progress`` (a ``sphtest.progress.Progress``) counts the points and shows each
+    running point's stage and step (on Dask: how many are out). Returns every point's
+    record in sweep order.
     """
     out_dir = Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -235,18 +238,19 @@ def run_sweep(sweep: Sweep, out_dir, jobs: int | None = None, threads_per_job: i
             records[point.name] = done
         else:
             todo.append(point)
-    say = progress or (lambda text: None)
-    say(f"sweep {sweep.name}: {len(sweep.points)} points, {len(records)} finished earlier, {len(todo)} to run "
-        f"({'dask ' + scheduler if scheduler else f'{jobs} jobs'} x {tpj} threads)")
-    count = len(records)
+    if progress is not None:
+        progress.write(f"sweep {sweep.name}: {len(sweep.points)} points, {len(records)} finished earlier, "
+                       f"{len(todo)} to run ({'dask ' + scheduler if scheduler else f'{jobs} jobs'} x {tpj} threads)")
+        progress.start(len(sweep.points), initial=len(records))
+    watch = progress
 
     def note(rec):
-        nonlocal count
-        count += 1
         records[rec["point"]] = rec
-        extra = rec.get("error") or ", ".join(rec.get("failed", []))
-        say(f"[{count}/{len(sweep.points)}] {rec['point']}: {rec['verdict']}"
-            f"{' (' + extra + ')' if extra else ''} {rec.get('point_seconds', 0):.1f} s")
+        if progress is not None:
+            extra = rec.get("error") or ", ".join(rec.get("failed", []))
+            progress.write(f"{rec['point']}: {rec['verdict'].upper()} in {rec.get('point_seconds', 0):.1f} s"
+                           f"{' (' + extra + ')' if extra else ''}")
+            progress.update(1)
 
     if scheduler:
         from distributed import as_completed as dask_completed
@@ -254,16 +258,20 @@ def run_sweep(sweep: Sweep, out_dir, jobs: int | None = None, threads_per_job: i
         try:
             futures = [client.submit(run_point, p, str(out_dir / p.name), options, base_dir, pure=False,
                                      key=f"sphtest-{sweep.name}-{p.name}-{time.time_ns()}") for p in todo]
+            if progress is not None:
+                progress.running("dask", lambda: f"{sum(not f.done() for f in futures)} points out")
             for fut in dask_completed(futures):
                 note(fut.result())
         finally:
+            if progress is not None:
+                progress.done("dask")
             client.close()
     elif jobs == 1:
         for p in todo:
-            note(run_point(p, out_dir / p.name, options, base_dir))
+            note(run_point(p, out_dir / p.name, options, base_dir, watch))
     else:
         with ThreadPoolExecutor(max_workers=jobs) as pool:
-            futures = [pool.submit(run_point, p, out_dir / p.name, options, base_dir) for p in todo]
+            futures = [pool.submit(run_point, p, out_dir / p.name, options, base_dir, watch) for p in todo]
             for fut in as_completed(futures):
                 note(fut.result())
     ordered = [records[p.name] for p in sweep.points]
