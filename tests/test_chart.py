@@ -108,6 +108,24 @@ def test_chart_costs_engine_seconds_by_default_else_wall_seconds(tmp_path):
     assert chart.make_chart(tmp_path, tmp_path / "chart", metric="L1_rho")["cost"] == "wall_seconds"
 
 
+def test_a_front_per_scene_and_labels_without_unset_parameters(tmp_path):
+    # The 3D tube costs more and errs more than the 1D one: on one front it would vanish,
+    # but it is no alternative to a 1D run; each scene has its own front.
+    rows = [{"case": "tube-1d", "test": "sod", "dim": 1, "ic.preset": "ci", "relax.shape": "", "L1_rho": 0.01,
+             "engine_seconds": 1.0},
+            {"case": "tube-1d-fine", "test": "sod", "dim": 1, "ic.preset": "ci", "relax.shape": "", "L1_rho": 0.02,
+             "engine_seconds": 2.0},
+            {"case": "tube-3d", "test": "sod", "dim": 3, "ic.preset": "ci-3d", "relax.shape": "", "L1_rho": 0.03,
+             "engine_seconds": 10.0}]
+    _write_table(tmp_path / "results.csv", rows)
+    report = chart.make_chart(tmp_path, tmp_path / "chart", metric="L1_rho")
+    assert {(p["scene"], p["config"]) for p in report["pareto"]} == {("sod 1D", "preset=ci"), ("sod 3D", "preset=ci-3d")}
+    (tmp_path / "results.json").write_text('{"suite": "s", "columns": {}}')  # a suite's table: cases by name
+    report = chart.make_chart(tmp_path, tmp_path / "chart", metric="L1_rho")
+    assert {p["config"] for p in report["pareto"]} == {"tube-1d", "tube-3d"}
+    assert chart.label({"a": None, "b": 2}, ["a", "b"]) == "b=2"
+
+
 def test_chart_cli_unknown_metric_is_one_line(tmp_path):
     _write_table(tmp_path / "results.csv", _synthetic_rows())
     proc = subprocess.run([sys.executable, "-m", "sphtest.cli", "chart", str(tmp_path), "--metric", "L9"],

@@ -60,14 +60,25 @@ def _outputs(out: Path):
 
 def _figures(out: Path, before, after, history, box, quiet):
     from ..glass import plots as plots_glass
+    from ..glass.quality import MEASURE_NSMOOTH
 
     paths = _outputs(out)
     write_history(paths["history"], history)
-    plots_glass.density_before_after(paths["density"], before, after,
-                                     labels=("start", f"after {history[-1]['step']} steps"))
-    plots_glass.vrms_history(paths["vrms"], history, label=out.name)
-    plots_glass.particle_slice(paths["slice"], after[0], box, rho=after[1], title=f"{out.name}: slice")
-    _say(quiet, "wrote " + ", ".join(str(p) for p in paths.values()))
+    steps = history[-1]["step"]
+    dim = before[0].shape[1]
+    note = f"density by the cubic spline at nSmooth {MEASURE_NSMOOTH[dim]:g} (the thesis's measurement)"
+    plots_glass.density_before_after(paths["density"], before, after if steps else None,
+                                     labels=("start", f"after {steps} steps") if steps else
+                                     ("start (no relaxation steps)",), kernel_note=note)
+    written = [paths["history"], paths["density"]]
+    if plots_glass.vrms_history(paths["vrms"], history, label=out.name):
+        written.append(paths["vrms"])
+    else:
+        paths["vrms"].unlink(missing_ok=True)  # an older run's history would mislead
+    plots_glass.particle_slice(paths["slice"], after[0], box, rho=after[1], title=out.name)
+    written.append(paths["slice"])
+    _say(quiet, "wrote " + ", ".join(str(p) for p in written)
+         + ("" if steps else " (no steps: no relaxation history figure)"))
 
 
 def _resolve_infile(par_path: Path, name: str) -> Path:

@@ -27,6 +27,7 @@ class Problem:
     figure: Callable                # (Score, path, info, verdict) -> None: compare's PNG
     profile: Callable               # (t, gamma, dim, n, sidecar, data) -> Profile: `sphtest analytic`
     resolution_words: dict = field(default_factory=dict)   # {resolution key: "text {:.3g}"}
+    metric_units: dict = field(default_factory=dict)       # {metric: "in h_L", "relative", ...} for labels
     options: tuple = ()             # the extra `sphtest ic` options it takes (inject, radius, ...)
     resolve_options: Callable | None = None   # (preset, given, dim) -> options: checks and merges them
 

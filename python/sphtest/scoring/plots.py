@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import io
 import math
+from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -45,11 +46,45 @@ def info_text(info: dict) -> str:
     return "\n".join(lines)
 
 
-def info_panel(ax, info: dict, metrics: dict, verdict: str | None) -> None:
-    """The info text, the metrics and the verdict in an axis of their own."""
+# Units of the metrics every problem reports (each problem lists its own in ``metric_units``).
+_COMMON_UNITS = {"pairing_fraction": "fraction", "bad_particles": "particles"}
+
+
+def metric_unit(name: str, test: str) -> str:
+    """What a metric is measured in (``in h_R``, ``relative``...), for labels; "" if unknown."""
+    if name in _COMMON_UNITS:
+        return _COMMON_UNITS[name]
+    from .. import problems
+
+    if test not in problems.names():
+        return ""
+    return problems.get(test).metric_units.get(name, "")
+
+
+def units_note(units: dict | None) -> str:
+    """One line giving what a code unit is in SI (the scene's units), for a figure's foot."""
+    if not units or units.get("kpc_unit") is None:
+        return "code units (dimensionless: no dKpcUnit / dMsolUnit)"
+    return (f"code units: length {units['kpc_unit']:g} kpc = {units['length_m']:.3g} m, mass {units['msol_unit']:g} "
+            f"Msun; density 1 = {units['density_kgm3']:.3g} kg/m³, pressure 1 = {units['pressure_Pa']:.3g} Pa, "
+            f"velocity 1 = {units['velocity_ms']:.3g} m/s, time 1 = {units['time_s']:.3g} s")
+
+
+def particles(ax, x, y, keep) -> None:
+    """The particles of a profile panel (a subset ``keep``), as small dots with a legend entry."""
+    ax.plot(x[keep], y[keep], ".", ms=1.0, color="tab:blue", alpha=0.3, rasterized=True, label="particles")
+
+
+def info_panel(ax, info: dict, metrics: dict, verdict: str | None, test: str = "") -> None:
+    """The info text, the metrics (each with its unit) and the verdict in an axis of their own."""
     ax.axis("off")
     shown = {k: v for k, v in metrics.items() if v is not None}
-    text = info_text(info) + "\n\n" + "\n".join(f"{k} = {v:.4g}" for k, v in shown.items())
+    width = max((len(k) for k in shown), default=0)
+    lines = []
+    for k, v in shown.items():
+        unit = metric_unit(k, test)
+        lines.append(f"{k:<{width}} {v:>9.4g}" + (f" {unit}" if unit else ""))
+    text = info_text(info) + "\n\n" + "\n".join(lines)
     if verdict:
         text += f"\n\nverdict: {verdict.upper()}"
     ax.text(0.0, 1.0, text, va="top", ha="left", family="monospace", fontsize=7, transform=ax.transAxes)
@@ -88,27 +123,36 @@ def snapshot_figure(score, path, info: dict, verdict: str | None = None) -> None
 
 
 def time_series_figure(records: list, path, names=None) -> None:
-    """Metrics against time, one panel each, bounds as dashed lines (from compare's JSON records)."""
+    """Metrics against time, one panel each, each snapshot's bound on |value| dashed (from
+    compare's JSON records); a snapshot where a metric is not judged has no point."""
     records = sorted(records, key=lambda r: r["time"])
     if names is None:
         names = [n for n in records[0]["metrics"] if any(r["metrics"].get(n) is not None for r in records)]
     cols = 4
     rows = max(1, math.ceil(len(names) / cols))
-    fig = Figure(figsize=(4 * cols, 2.6 * rows))
+    height = 2.6 * rows + 0.6
+    fig = Figure(figsize=(4 * cols, height))
     times = np.array([r["time"] for r in records])
+    pad = 0.05 * (times.max() - times.min()) or 0.05 * abs(times.max()) or 0.05
+    test = records[0].get("scene", {}).get("test", "")
     for k, name in enumerate(names):
         ax = fig.add_subplot(rows, cols, k + 1)
         values = np.array([np.nan if r["metrics"].get(name) is None else r["metrics"][name] for r in records])
         ax.plot(times, values, "o-", ms=3, lw=1.0)
-        bound = records[0]["bounds"].get(name)
-        if bound is not None:
-            ax.axhline(bound, color="tab:red", ls="--", lw=0.8)
+        bounds = np.array([np.nan if r["bounds"].get(name) is None else r["bounds"][name] for r in records])
+        if np.any(np.isfinite(bounds)):
+            ax.plot(times, bounds, color="tab:red", ls="--", lw=0.8)
             finite = values[np.isfinite(values)]
             if finite.size and finite.min() < 0:  # signed metric: the bound is on |value|
-                ax.axhline(-bound, color="tab:red", ls="--", lw=0.8)
-        ax.set_title(name, fontsize=9)
+                ax.plot(times, -bounds, color="tab:red", ls="--", lw=0.8)
+        ax.set_xlim(times.min() - pad, times.max() + pad)
+        unit = metric_unit(name, test)
+        ax.set_title(name + (f" [{unit}]" if unit else ""), fontsize=9)
         ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.2)
         if k >= len(names) - cols:
-            ax.set_xlabel("t (code)", fontsize=8)
-    fig.subplots_adjust(left=0.05, right=0.98, bottom=0.08, top=0.95, hspace=0.5, wspace=0.3)
+            ax.set_xlabel("t since t0 [code time]", fontsize=8)
+    fig.suptitle(f"{Path(records[0]['snapshot']).name.rsplit('.', 1)[0]}: metrics against time (dashed red: "
+                 "the bound on |value| at each snapshot; no point: not judged at that resolution)", fontsize=10)
+    fig.subplots_adjust(left=0.05, right=0.98, bottom=0.6 / height, top=1 - 0.6 / height, hspace=0.55, wspace=0.3)
     save_png(fig, path)

@@ -18,7 +18,7 @@ from ..errors import UserError
 from ..io.files import read_text
 
 # Columns that are results or bookkeeping, never a configuration's parameter.
-OUTPUT_COLUMNS = {"point", "case", "verdict", "error", "test", "n_particles", "time", "folder",
+OUTPUT_COLUMNS = {"point", "case", "verdict", "error", "test", "dim", "n_particles", "time", "folder",
                   "wall_seconds", "cpu_seconds", "particle_steps", "density_interactions", "force_interactions",
                   "neighbour_interactions", "peak_rss_mb", "steps", "engine_seconds", "total_wall_seconds",
                   "total_cpu_seconds", "seconds_per_update", "code", "code_version", "code_build"}
@@ -113,9 +113,38 @@ def parameter_columns(rows: list[dict], roles: dict, metrics: set) -> list[str]:
 
 
 def label(row: dict, columns: list[str]) -> str:
-    """A short name of a configuration: its varied parameters."""
+    """A short name of a configuration: its varied parameters (those it sets)."""
     short = {"ic.resolution": "N", "resolution": "N", "iKernelType": "kernel", "dConstAlpha": "alpha"}
-    return " ".join(f"{short.get(c, c.split('.')[-1])}={row.get(c)}" for c in columns) or str(row.get("point", ""))
+    return (" ".join(f"{short.get(c, c.split('.')[-1])}={row.get(c)}" for c in columns
+                     if row.get(c) is not None and row.get(c) != "")
+            or str(row.get("point") or row.get("case") or ""))
+
+
+def scene_group(row: dict) -> str:
+    """The scene a configuration runs, ``sod 1D``: a front is drawn per scene (a 1D tube is
+    not a cheaper 3D one)."""
+    dim = row.get("dim")
+    test = row.get("test")
+    return " ".join(p for p in (str(test) if test else "", f"{dim}D" if dim not in (None, "") else "") if p) or "all"
+
+
+def table_kind(path) -> str | None:
+    """"suite" or "sweep": which verb wrote the table (its results.json says), else None."""
+    path = Path(path)
+    meta = (path / "results.json") if path.is_dir() else path.with_suffix(".json")
+    try:
+        data = json.loads(meta.read_text())
+    except (OSError, ValueError):
+        return None
+    return "suite" if "suite" in data else ("sweep" if "sweep" in data else None)
+
+
+# Cost columns and what they are, for axis labels.
+COST_LABELS = {"engine_seconds": "engine seconds in the run's steps [s]", "wall_seconds": "run wall seconds [s]",
+               "cpu_seconds": "run CPU seconds [s]", "particle_steps": "particle updates",
+               "neighbour_interactions": "neighbour interactions", "peak_rss_mb": "peak memory [MB]",
+               "total_wall_seconds": "wall seconds of every stage [s]",
+               "total_cpu_seconds": "CPU seconds of every stage [s]"}
 
 
 def cheapest(rows: list[dict], metric: str, cost: str, bound: float) -> list[dict]:
@@ -135,8 +164,9 @@ def convergence_groups(rows: list[dict], params: list[str], metric: str) -> list
         return []
     others = [c for c in params if c not in RESOLUTION_COLUMNS]
     groups: dict[tuple, list[dict]] = {}
-    for r in rows:
-        groups.setdefault(tuple(repr(r.get(c)) for c in others), []).append(r)
+    for r in rows:  # a scene (test, dimension) never shares a fit with another
+        groups.setdefault((scene_group(r),) + tuple(repr(r.get(c)) for c in others), []).append(r)
+    scenes = {key[0] for key in groups}
     out = []
     for members in groups.values():
         pts = [(m.get(res_col), m.get(metric)) for m in members]
@@ -144,36 +174,67 @@ def convergence_groups(rows: list[dict], params: list[str], metric: str) -> list
         if len({n for n, _ in pts}) < 2:
             continue
         fit = fit_order([n for n, _ in pts], [e for _, e in pts])
-        out.append({"group": label(members[0], others) or "all", "resolution": res_col, "points": fit.points,
+        name = label(members[0], others) if others else ""
+        if len(scenes) > 1 or not name:
+            name = " ".join(p for p in (scene_group(members[0]), name) if p)
+        out.append({"group": name, "resolution": res_col, "points": fit.points,
                     "order": fit.order, "prefactor": fit.prefactor, "r2": fit.r2,
                     "_members": sorted(pts)})
     return out
 
 
-def _plot_pareto(path: Path, rows, front, metric, cost, labels):
+def _place_labels(fig, ax, points, texts, fontsize=7):
+    """Annotate ``points`` (data coordinates) with ``texts`` where they overlap no earlier label:
+    a few offsets around each point are tried in turn (display coordinates)."""
+    renderer = fig.canvas.get_renderer()
+    placed = []
+    offsets = [(5, 4), (5, -11), (-5, 4), (-5, -11), (5, 15), (5, -22), (-5, 15), (-5, -22)]
+    for (x, y), text in zip(points, texts):
+        for dx, dy in offsets:
+            note = ax.annotate(text, (x, y), xytext=(dx, dy), textcoords="offset points", fontsize=fontsize,
+                               ha="left" if dx > 0 else "right", color="0.15")
+            box = note.get_window_extent(renderer).expanded(1.05, 1.15)
+            if not any(box.overlaps(other) for other in placed) or (dx, dy) == offsets[-1]:
+                placed.append(box)
+                break
+            note.remove()
+
+
+def _plot_pareto(path: Path, rows, front, metric, cost, labels, groups):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from ..scoring.plots import metric_unit
 
-    fig, ax = plt.subplots(figsize=(7.5, 5.5))
+    fig, ax = plt.subplots(figsize=(10, 6.5))
     x = np.array([r[cost] for r in rows], dtype=float)
     y = np.array([abs(r[metric]) for r in rows], dtype=float)
-    ax.loglog(x, y, "o", color="0.55", label="configurations")
-    for xi, yi, text in zip(x, y, labels):
-        ax.annotate(text, (xi, yi), fontsize=6, xytext=(3, 3), textcoords="offset points")
-    if len(front):
-        ax.loglog(x[front], y[front], "-o", color="C3", label="Pareto front")
-    ax.set_xlabel(cost.replace("_", " "))
-    ax.set_ylabel(metric)
-    ax.set_title(f"{metric} against {cost}")
+    names = sorted(set(groups))
+    on_front = set(int(i) for i in front)
+    for k, name in enumerate(names):
+        color, marker = f"C{k % 10}", "osD^v<>p"[k % 8]
+        members = [i for i in range(len(rows)) if groups[i] == name]
+        ax.loglog(x[members], y[members], marker, ls="none", color=color, alpha=0.35, ms=6,
+                  label=f"{name}: {len(members)} configuration{'s' if len(members) != 1 else ''}")
+        best = sorted((i for i in members if i in on_front), key=lambda i: x[i])
+        ax.loglog(x[best], y[best], "-", marker=marker, color=color, lw=1.4, ms=6, label=f"{name}: Pareto front")
+    # Every point named when there are few; else only the fronts (the table lists them all).
+    named = range(len(rows)) if len(rows) <= 16 else sorted(on_front)
+    fig.canvas.draw()
+    _place_labels(fig, ax, [(x[i], y[i]) for i in named], [labels[i] for i in named])
+    unit = metric_unit(metric, rows[0].get("test") or "")
+    ax.set_xlabel(COST_LABELS.get(cost, cost.replace("_", " ")))
+    ax.set_ylabel(f"|{metric}|" + (f" [{unit}]" if unit else ""))
+    ax.set_title(f"|{metric}| against {cost}: {len(rows)} configurations, a Pareto front per scene "
+                 "(none is beaten on both)", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def _plot_convergence(path: Path, fits, metric):
+def _plot_convergence(path: Path, fits, metric, test: str = ""):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -187,9 +248,14 @@ def _plot_convergence(path: Path, fits, metric):
         grid = np.geomspace(n.min(), n.max(), 20)
         ax.loglog(grid, fit["prefactor"] * grid ** (-fit["order"]), "-", color=color,
                   label=f"{fit['group']}: order {fit['order']:.2f}")
-    ax.set_xlabel(fits[0]["resolution"] if fits else "resolution")
-    ax.set_ylabel(metric)
-    ax.set_title(f"{metric} against resolution")
+    from ..scoring.plots import metric_unit
+
+    res_col = fits[0]["resolution"] if fits else "resolution"
+    meaning = {"n_particles": "particles"}.get(res_col, "particles along x (Sod: dense side) or per axis (Sedov)")
+    ax.set_xlabel(f"{res_col}: {meaning}")
+    unit = metric_unit(metric, test)
+    ax.set_ylabel(f"|{metric}|" + (f" [{unit}]" if unit else ""))
+    ax.set_title(f"|{metric}| against resolution: least-squares fit |err| = A N^-order per group", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -205,17 +271,17 @@ def _table_text(rows: list[dict], columns: list[str]) -> str:
     return "\n".join("  ".join(v.ljust(w) for v, w in zip(row, widths)) for row in cells) + "\n"
 
 
-def _cheapest_row(rows, params, metric: str, cost: str, bound: float) -> dict:
+def _cheapest_row(rows, name_of, metric: str, cost: str, bound: float) -> dict:
     found = cheapest(rows, metric, cost, bound)
     best = found[0] if found else None
-    return {"bound": bound, "config": label(best, params) if best else "none meets it",
+    return {"bound": bound, "config": name_of(best) if best else "none meets it",
             metric: best.get(metric) if best else None, cost: best.get(cost) if best else None,
             "dim": best.get("dim") if best else None, "meeting": len(found)}
 
 
 def _report_text(pareto_rows, order_rows, cheap_rows, metric: str, cost: str, n_usable: int) -> str:
-    text = (f"Pareto front ({metric} against {cost}, {n_usable} configurations):\n"
-            + _table_text(pareto_rows, ["config", metric, cost]))
+    text = (f"Pareto front per scene ({metric} against {cost}, {n_usable} configurations):\n"
+            + _table_text(pareto_rows, ["scene", "config", metric, cost]))
     if order_rows:
         text += "\nConvergence order (least squares in log-log):\n" + _table_text(
             order_rows, ["group", "resolution", "points", "order", "r2"])
@@ -261,20 +327,30 @@ def make_chart(results, out_dir, metric: str = "L1_rho", cost: str | None = None
               and r[cost] > 0 and r[metric] != 0]
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    labels = [label(r, params) for r in usable]
-    front = pareto_front([r[cost] for r in usable], [abs(r[metric]) for r in usable])
-    pareto_rows = [dict(config=labels[i], **{metric: usable[i][metric], cost: usable[i][cost]}) for i in front]
+    by_case = table_kind(results) == "suite"  # a suite's cases are named; a sweep's points by their parameters
+
+    def name_of(row):
+        return str(row.get("case")) if by_case and row.get("case") else label(row, params)
+    labels = [name_of(r) for r in usable]
+    groups = [scene_group(r) for r in usable]
+    front = []
+    for name in sorted(set(groups)):  # a front per scene: 1D, 2D and 3D runs are not alternatives
+        members = [i for i, g in enumerate(groups) if g == name]
+        front += [members[j] for j in pareto_front([usable[i][cost] for i in members],
+                                                   [abs(usable[i][metric]) for i in members])]
+    pareto_rows = [dict(scene=groups[i], config=labels[i], **{metric: usable[i][metric], cost: usable[i][cost]})
+                   for i in front]
     fits = convergence_groups(rows, params, metric)
     if bounds is None:  # a few error budgets spanning what was measured
         errs = sorted(abs(r[metric]) for r in usable)
         bounds = sorted({float(f"{v:.2g}") for v in np.geomspace(errs[0], errs[-1], 4)}) if errs else []
-    cheap_rows = [_cheapest_row(rows, params, metric, cost, b) for b in bounds]
+    cheap_rows = [_cheapest_row(rows, name_of, metric, cost, b) for b in bounds]
     figures = []
     if usable:
-        _plot_pareto(out_dir / "pareto.png", usable, front, metric, cost, labels)
+        _plot_pareto(out_dir / "pareto.png", usable, front, metric, cost, labels, groups)
         figures.append(out_dir / "pareto.png")
     if fits:
-        _plot_convergence(out_dir / "convergence.png", fits, metric)
+        _plot_convergence(out_dir / "convergence.png", fits, metric, str(rows[0].get("test") or ""))
         figures.append(out_dir / "convergence.png")
     order_rows = [{k: v for k, v in f.items() if not k.startswith("_")} for f in fits]
     text = _report_text(pareto_rows, order_rows, cheap_rows, metric, cost, len(usable))

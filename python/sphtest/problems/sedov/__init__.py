@@ -21,7 +21,8 @@ def _build(build, *, label, seed, cache, glass_options):
 PROBLEM = Problem(
     name="sedov", title="Sedov-Taylor blast", presets=presets.PRESETS, default_resolution=presets.DEFAULT_RESOLUTION,
     layout=_layout, build=_build, check_scene=ic.check_scene, score=metrics.score_sedov, metrics=metrics.METRICS,
-    bounds=bounds.BOUNDS, figure=lazy(f"{__name__}.figures", "sedov_figure"), profile=sedov_profile,
+    bounds=bounds.BOUNDS, metric_units=metrics.METRIC_UNITS,
+    figure=lazy(f"{__name__}.figures", "sedov_figure"), profile=sedov_profile,
     resolution_words={"blast": "blast radius {:.3g} h0"}, options=presets.OPTIONS,
     resolve_options=presets.resolve_options,
 )

@@ -34,7 +34,7 @@ def _blast_parameters(gamma, dim, sidecar, data) -> tuple[dict, list | None, str
         if dim is None:
             params["dim"] = _dim(sidecar, data)
         box = numbers(sidecar, data, "box", 1, 3)
-        source = str(sidecar)
+        source = sidecar.name  # a name, not the machine's path, in a figure's title
     params["gamma"] = gamma if gamma is not None else params["gamma"]
     params["dim"] = dim if dim is not None else params["dim"]
     return params, box, source

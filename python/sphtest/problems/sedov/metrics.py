@@ -37,6 +37,11 @@ METRICS = (
     "peak_compression", "peak_compression_ratio", "peak_compression_err", "sphericity", "energy_err",
     "pairing_fraction", "bad_particles",
 )
+# What each metric is measured in, for figures and pages.
+METRIC_UNITS = {"shock_radius": "code length", "shock_radius_exact": "code length", "shock_radius_ratio": "relative",
+                "shock_radius_err": "relative", "L1_rho_radial": "in rho0", "peak_compression": "in rho0",
+                "peak_compression_ratio": "relative", "peak_compression_err": "relative", "sphericity": "relative",
+                "energy_err": "relative"}
 # The L1 radius and the radial extent of the profile, in units of r_s.
 _SEDOV_L1_EXTENT = 1.2
 _SEDOV_PROFILE_EXTENT = 1.6
@@ -157,7 +162,7 @@ def _radius_and_peak(p: Particles, s: RadialSample, metrics: dict) -> dict:
     metrics["shock_radius_err"] = ratio - 1.0
     return {"run_radius": run_radius, "run_peak": run_peak, "ref_radius": ref_radius, "ref_peak": ref_peak,
             "smooth_peak": smooth_peak, "smooth_front": smooth_front, "smooth_peak_r": smooth_peak_r,
-            "run_peak_r": run_peak_r}
+            "run_peak_r": run_peak_r, "smoothed_r": centres_s, "smoothed_rho": smoothed}
 
 
 def _radial_profile(p: Particles, s: RadialSample, metrics: dict, found: dict) -> tuple:
@@ -249,5 +254,8 @@ def score_sedov(p: Particles, scene: dict, t: float) -> Score:
     profile = {"r": s.r[s.inside], "rho": p.rho[s.inside], "rho_exact": s.rho_exact, "centres": centres,
                "mean": mean, "std": std, "line_r": line_r, "line_rho": s.sol.profile(line_r, t)["rho"],
                "r_s": s.r_s, "measured_radius": found["run_peak_r"], "rho0": s.rho0, "pos": p.pos,
-               "all_rho": p.rho, "centre": scene["centre"], "h0": s.h0, "dim": s.dim}
+               "all_rho": p.rho, "centre": scene["centre"], "h0": s.h0, "dim": s.dim, "units": scene.get("units"),
+               # the exact blast smoothed by the run's kernel: the shock radius's and peak's reference
+               "smoothed_r": found["smoothed_r"], "smoothed_rho": found["smoothed_rho"],
+               "smoothed_peak_r": found["smooth_peak_r"]}
     return Score("sedov", t, {k: finite_or_none(v) for k, v in metrics.items()}, details, profile)

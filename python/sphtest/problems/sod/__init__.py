@@ -19,7 +19,8 @@ def _build(build, *, label, seed, cache, glass_options):
 PROBLEM = Problem(
     name="sod", title="Sod shock tube", presets=presets.PRESETS, default_resolution=presets.DEFAULT_RESOLUTION,
     layout=_layout, build=_build, check_scene=ic.check_scene, score=metrics.score_sod, metrics=metrics.METRICS,
-    bounds=bounds.BOUNDS, figure=lazy(f"{__name__}.figures", "sod_figure"), profile=sod_profile,
+    bounds=bounds.BOUNDS, metric_units=metrics.METRIC_UNITS,
+    figure=lazy(f"{__name__}.figures", "sod_figure"), profile=sod_profile,
     resolution_words={"window": "compared window {:.4g} h_L", "star": "star region {:.3g} h_R"},
     resolve_options=presets.resolve_options,
 )

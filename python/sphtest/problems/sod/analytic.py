@@ -62,7 +62,7 @@ def sod_profile(t: float, gamma: float | None, dim: int | None, n: int, sidecar:
         g = gamma if gamma is not None else number(sidecar, data, "gamma")
         interfaces = numbers(sidecar, data, "interfaces", 1, 2) or [0.0]
         box = numbers(sidecar, data, "box", 1, 3)
-        source = str(sidecar)
+        source = sidecar.name  # a name, not the machine's path, in a figure's title
     check_gamma(g, sidecar)
     x_lo, x_hi = (-0.5, 0.5) if box is None else (-0.5 * box[0], 0.5 * box[0])
     x = np.linspace(x_lo, x_hi, n)

@@ -57,6 +57,14 @@ METRICS = (
     "pairing_fraction", "bad_particles",
 )
 QUANTITIES = ("rho", "P", "v", "u")
+# What each metric is measured in, for figures and pages (the module docstring says how).
+METRIC_UNITS = {
+    **{f"L1_{q}{b}": f"in {n}" for q, n in (("rho", "rho_L"), ("P", "P_L"), ("v", "c_L"), ("u", "P_L/rho_L"))
+       for b in ("", "_binned")},
+    "shock_pos_err": "in h_R", "shock_width": "in h_R", "contact_pos_err": "in h_L",
+    "rarefaction_head_err": "in h_L", "rarefaction_tail_err": "in h_L", "plateau_rho_err": "relative",
+    "plateau_P_err": "relative", "plateau_v_err": "relative", "P_blip": "of P*", "v_noise": "in c_L",
+}
 
 # Levels of the rarefaction head/tail estimators, as fractions of the fan's density jump.
 _RAREFACTION_LEVEL = 0.02
@@ -414,7 +422,8 @@ def _figure_arrays(s: TubeSample, bins: Binned, measured: dict, details: dict) -
     return {"x": s.xw, "run": s.run, "exact": s.exact, "centres": bins.centres, "bins": bins.means,
             "norms": s.norms, "exact_centre": bins.exact_centre,
             "line_x": line_x, "line": {"rho": line["rho"], "P": line["p"], "v": line["u"], "u": line["e"]},
-            "waves": s.sol.waves(), "measured": measured, "exact_positions": details["exact_positions"]}
+            "waves": s.sol.waves(), "measured": measured, "exact_positions": details["exact_positions"],
+            "window": [s.lo, s.hi]}
 
 
 def score_sod(p: Particles, scene: dict, t: float) -> Score:
@@ -440,5 +449,6 @@ def score_sod(p: Particles, scene: dict, t: float) -> Score:
         metrics[name] = None
     details["resolution"] = resolution
     details["unmeasurable"] = unmeasurable
-    return Score("sod", t, {k: finite_or_none(v) for k, v in metrics.items()}, details,
-                 _figure_arrays(s, bins, measured, details))
+    profile = _figure_arrays(s, bins, measured, details)
+    profile["units"] = scene.get("units")  # the figure says what a code unit is
+    return Score("sod", t, {k: finite_or_none(v) for k, v in metrics.items()}, details, profile)
