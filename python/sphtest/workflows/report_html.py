@@ -15,16 +15,18 @@ from pathlib import Path
 from ..io.atomic import write_text
 
 _STYLE = """
-body { font-family: system-ui, sans-serif; margin: 1.5em auto; max-width: 78em; color: #222; }
+body { font-family: system-ui, sans-serif; margin: 1.5em auto; max-width: 80em; padding: 0 1em; color: #222; }
 h1 { font-size: 1.5em; } h2 { font-size: 1.2em; margin-top: 1.6em; border-bottom: 1px solid #ccc; }
 table { border-collapse: collapse; margin: 0.6em 0; font-size: 0.9em; }
-th, td { border: 1px solid #ccc; padding: 0.2em 0.5em; text-align: right; }
-th { background: #f2f2f2; } td.text { text-align: left; }
+.wide { overflow-x: auto; max-width: 100%; }
+th, td { border: 1px solid #ccc; padding: 0.2em 0.5em; text-align: right; vertical-align: top; }
+th { background: #f2f2f2; text-align: left; } td.text { text-align: left; }
 .pass { background: #e3f6e3; } .fail { background: #fbe3e3; } .error { background: #fff0c8; }
-figure { display: inline-block; margin: 0.4em; vertical-align: top; }
-figure img { max-width: 36em; border: 1px solid #ddd; }
+figure { display: block; margin: 1em 0; }
+figure img { max-width: 100%; height: auto; border: 1px solid #ddd; }
 figcaption { font-size: 0.85em; color: #555; }
 pre { background: #f7f7f7; padding: 0.5em; overflow-x: auto; }
+details summary { cursor: pointer; color: #555; }
 """
 
 
@@ -41,10 +43,12 @@ def format_cell(value) -> str:
     return str(value)
 
 
-def text(body: str, pre: bool = False) -> str:
-    """A paragraph (or a preformatted block) of escaped text."""
+def text(body: str, pre: bool = False, folded: str | None = None) -> str:
+    """A paragraph (or a preformatted block) of escaped text; ``folded``: shown only when
+    the reader opens it, under that summary line."""
     escaped = html.escape(body)
-    return f"<pre>{escaped}</pre>" if pre else f"<p>{escaped}</p>"
+    block = f"<pre>{escaped}</pre>" if pre else f"<p>{escaped}</p>"
+    return f"<details><summary>{html.escape(folded)}</summary>{block}</details>" if folded else block
 
 
 def table(rows: list[dict], columns: list[str] | None = None, status_column: str | None = None) -> str:
@@ -60,23 +64,30 @@ def table(rows: list[dict], columns: list[str] | None = None, status_column: str
         cells = []
         for c in columns:
             value = row.get(c)
+            if isinstance(value, (list, tuple)):  # one line each
+                cells.append('<td class="text">' + "<br>".join(html.escape(format_cell(v)) for v in value) + "</td>")
+                continue
             kind = ' class="text"' if isinstance(value, str) else ""
             cells.append(f"<td{kind}>{html.escape(format_cell(value))}</td>")
         body.append(f"<tr{cls}>{''.join(cells)}</tr>")
-    return f"<table><tr>{head}</tr>{''.join(body)}</table>"
+    # A table wider than the page scrolls inside its box; the page itself never does.
+    return f'<div class="wide"><table><tr>{head}</tr>{"".join(body)}</table></div>'
 
 
 def _relative(path, base: Path) -> str:
     return Path(os.path.relpath(Path(path).resolve(), base.resolve())).as_posix()
 
 
-def figures(paths, base: Path) -> str:
-    """Every PNG in ``paths`` as an image linked to itself, captioned with its file name."""
+def figures(paths, base: Path, captions: dict | None = None) -> str:
+    """Every PNG in ``paths`` at its own size (at most the page's width), linked to
+    itself, captioned with its file name and what it shows (``captions``: {name: text})."""
     items = []
     for path in paths:
         rel = html.escape(_relative(path, base))
+        what = (captions or {}).get(Path(path).name)
+        caption = rel + (f": {html.escape(what)}" if what else "")
         items.append(f'<figure><a href="{rel}"><img src="{rel}" alt="{rel}"></a>'
-                     f"<figcaption>{rel}</figcaption></figure>")
+                     f"<figcaption>{caption}</figcaption></figure>")
     return "".join(items) if items else "<p>(no figures)</p>"
 
 

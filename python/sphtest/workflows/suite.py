@@ -973,38 +973,73 @@ def write_results_csv(path, records: list[dict]) -> list[dict]:
     return rows
 
 
+def _figure_captions(case_dir: Path) -> dict:
+    """What each figure of a case shows, by file name (compare's, analytic's, relax's)."""
+    captions = {}
+    for png in case_dir.rglob("*.png"):
+        name = png.name
+        if name == "analytic.png":
+            captions[name] = "the exact solution alone, as `sphtest analytic` writes it"
+        elif name.endswith(".metrics.png"):
+            captions[name] = "every metric against time, with its bound"
+        elif name.endswith("_density.png"):
+            captions[name] = "density of the glass before and after the relaxation"
+        elif name.endswith("_vrms.png"):
+            captions[name] = "RMS velocity and density noise over the relaxation"
+        elif name.endswith("_slice.png"):
+            captions[name] = "the relaxed particles, coloured by density"
+        elif png.parent.name == "figures":
+            captions[name] = "the snapshot against the exact solution, residuals, metrics"
+    return captions
+
+
 def write_index(out_dir: Path, summary: dict, table_text: str) -> Path:
-    """The suite's static index.html: verdicts, the summary table, every figure and log, relative links."""
+    """The suite's static index.html: verdicts, the summary table, every figure and log, relative links.
+
+    The summary table has one row per case and a fixed set of columns (the bounded
+    metrics of a case in one cell, a line each), so it fits the page whatever the
+    suite; figures are shown at the page's width.
+    """
+    from ..scoring.plots import metric_unit
     from . import report_html as h
 
     rows = []
     for rec in summary["cases"]:
         scene = rec.get("scene", {})
-        row = {"case": rec["case"], "scene": f"{scene.get('test', '?')} {scene.get('dim', '?')}D",
-               "N": rec.get("n_particles"), "verdict": rec["verdict"],
-               "failed": ", ".join(rec.get("failed", [])) or rec.get("error", "") or rec.get("reason", ""),
-               "wall s": rec.get("cost", {}).get("total_wall_seconds"),
-               "cpu s": rec.get("cost", {}).get("total_cpu_seconds")}
-        for name in rec.get("bounds", {}):
-            row[name] = rec.get("metrics", {}).get(name)
-        rows.append(row)
+        failed = set(rec.get("failed", []))
+        bounded = [f"{'FAIL ' if name in failed else ''}{name} = {h.format_cell(rec.get('metrics', {}).get(name))}"
+                   f" (max {limit:g})" for name, limit in rec.get("bounds", {}).items()]
+        problem = rec.get("error", "") or rec.get("reason", "")  # another code's: not applicable, hang, crash
+        rows.append({"case": rec["case"], "scene": f"{scene.get('test', '?')} {scene.get('dim', '?')}D",
+                     "N": rec.get("n_particles"), "verdict": rec["verdict"],
+                     "bounded metrics: value (max |value|)": bounded or [problem],
+                     "error": problem,
+                     "wall s": rec.get("cost", {}).get("total_wall_seconds"),
+                     "cpu s": rec.get("cost", {}).get("total_cpu_seconds")})
+    if not any(r["error"] for r in rows):
+        for r in rows:
+            del r["error"]
     sections = [("Summary", [h.text(f"{summary['description']}  Verdict: {summary['verdict'].upper()}, "
                                     f"{summary['wall_seconds']:.1f} s, engine {summary['engine']}, "
                                     f"code {summary.get('code', 'sphtest')}."),
-                             h.table(rows, status_column="verdict"), h.text(table_text, pre=True),
+                             h.table(rows, status_column="verdict"),
+                             h.text(table_text, pre=True, folded="the same as printed (plain text)"),
                              h.links([out_dir / "summary.json", out_dir / "results.csv"], out_dir)])]
     if summary.get("orders"):
         sections.append(("Convergence", [h.table(summary["orders"], status_column="verdict")]))
     for rec in summary["cases"]:
         case_dir = out_dir / rec["case"]
+        test = rec.get("scene", {}).get("test", "")
         blocks = []
+        if rec.get("description"):
+            blocks.append(h.text(rec["description"]))
         if rec.get("error"):
             blocks.append(h.text(f"error: {rec['error']}"))
         if rec.get("reason"):  # another code's run: not applicable, hang, crash
             blocks.append(h.text(f"{rec['verdict']}: {rec['reason']}"))
             if rec.get("last_lines"):
                 blocks.append(h.text("\n".join(rec["last_lines"]), pre=True))
-        metrics = [{"metric": k, "value": v, "max": rec["bounds"].get(k),
+        metrics = [{"metric": k, "value": v, "unit": metric_unit(k, test), "max |value|": rec["bounds"].get(k, ""),
                     "status": ("fail" if k in rec.get("failed", []) else "pass") if k in rec["bounds"] else ""}
                    for k, v in rec.get("metrics", {}).items() if isinstance(v, (int, float)) or v is None]
         blocks.append(h.table(metrics, status_column="status"))
@@ -1012,8 +1047,9 @@ def write_index(out_dir: Path, summary: dict, table_text: str) -> Path:
                    "cpu s": v["cpu_seconds"], "peak MB": v["max_rss_mb"], "error": v["error"]}
                   for k, v in rec.get("stages", {}).items()]
         blocks.append(h.table(stages))
-        pngs = sorted(case_dir.rglob("*.png"))
-        blocks.append(h.figures(pngs, out_dir))
+        pngs = sorted(case_dir.rglob("*.png"), key=lambda p: (p.name == "analytic.png", p.name.endswith(".metrics.png"),
+                                                              str(p)))
+        blocks.append(h.figures(pngs, out_dir, _figure_captions(case_dir)))
         blocks.append(h.links([case_dir / f for f in rec.get("files", []) if not f.endswith(".png")], out_dir))
         sections.append((f"{rec['case']}: {rec['verdict']}", blocks))
     return h.write_page(out_dir / "index.html", f"sphtest suite {summary['suite']}", sections)
