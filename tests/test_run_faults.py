@@ -44,7 +44,7 @@ def test_signal_mid_step_checkpoints_the_step_before_and_restart_matches(tmp_pat
         return real(self)
 
     monkeypatch.setattr(runner._StopRequest, "requested", requested)
-    res = runner.run(settings, progress=lambda line: armed.append(1) if line.startswith("step 3/") else None)
+    res = runner.run(settings, steps=AtStep(3, lambda: armed.append(1)))
     assert res.exit_code == 143 and res.steps_done == 3 and len(calls) == 3
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL or callable(signal.getsignal(signal.SIGTERM))
     assert [json.loads(line)["step"] for line in open("sod1d.steps.jsonl")] == [1, 2, 3]
@@ -68,6 +68,20 @@ def test_a_second_signal_is_left_to_its_default_action():
 def start_run(folder, *args):
     return subprocess.Popen([sys.executable, "-m", "sphtest.cli", "run", "sod1d.par", "-q", *args], cwd=folder,
                             env=sphtest_env(OMP_NUM_THREADS="1"), stderr=subprocess.PIPE, text=True)
+
+
+class AtStep:
+    """A stand-in for the run's step display that calls ``action()`` once step ``n`` is shown."""
+
+    def __init__(self, n, action):
+        self.n, self.action = n, action
+
+    def start(self, total, initial=0):
+        pass
+
+    def set(self, step, **fields):
+        if step == self.n:
+            self.action()
 
 
 def wait_for(predicate, seconds=60.0):
@@ -143,10 +157,13 @@ def test_two_cli_runs_into_one_folder_do_not_interleave(tmp_path):
     first = start_run(tmp_path)
     try:
         assert wait_for(lambda: (tmp_path / ".lockfile").exists() and (tmp_path / "sod1d.log").exists())
+        # Held still while the second tries: on a quiet machine the 400 steps end in well under a second.
+        first.send_signal(signal.SIGSTOP)
         second = subprocess.run([sys.executable, "-m", "sphtest.cli", "run", "sod1d.par", "-q", "-n", "10"],
                                 cwd=tmp_path, env=sphtest_env(), capture_output=True, text=True, timeout=120)
+        assert first.poll() is None  # the first one is still there, undisturbed
+        first.send_signal(signal.SIGCONT)
         assert second.returncode == 2 and "another run (achOutName 'sod1d'" in second.stderr
-        assert first.poll() is None  # the first one still runs, undisturbed
         first.wait(timeout=600)
     finally:
         first.kill()
@@ -177,7 +194,7 @@ def interrupted_run(folder, monkeypatch, *tokens):
     par = sod_1d(folder, n_steps=12)
     settings = runner.settings_from(params.load(par, overrides=list(tokens) or None, require_infile=True),
                                     command=list(tokens))
-    res = runner.run(settings, progress=lambda line: line.startswith("step 4/") and os.kill(os.getpid(), signal.SIGTERM))
+    res = runner.run(settings, steps=AtStep(4, lambda: os.kill(os.getpid(), signal.SIGTERM)))
     assert res.exit_code == 143
     return par
 
@@ -213,12 +230,8 @@ def test_the_stop_message_gives_the_restart_with_the_overrides(tmp_path, monkeyp
     settings = runner.settings_from(params.load(par, overrides=["-n", "12", "--set", "nSmooth=5"],
                                                 require_infile=True), command=["-n", "12", "--set", "nSmooth=5"])
 
-    def say(line):
-        lines.append(line)
-        if line.startswith("step 2/"):
-            os.kill(os.getpid(), signal.SIGINT)
-
-    assert runner.run(settings, progress=say).exit_code == 130
+    assert runner.run(settings, progress=lines.append,
+                      steps=AtStep(2, lambda: os.kill(os.getpid(), signal.SIGINT))).exit_code == 130
     assert lines[-1] == ("SIGINT: stopped after step 2; checkpoint sod1d.chk.npz; continue with "
                          f"`sphtest run {par} -n 12 --set nSmooth=5 --restart`")
 
@@ -247,7 +260,7 @@ def test_a_fresh_run_clears_an_earlier_runs_outputs_and_stale_temporaries(tmp_pa
     lines = []
     assert runner.run(runner.settings_from(params.load(par, require_infile=True)), progress=lines.append).exit_code == 0
     left = sorted(p.name for p in tmp_path.iterdir())
-    assert left == [".other.00005.a1b2c3d4.tmp", "sod1d.00005", "sod1d.00010", "sod1d.log", "sod1d.par",
+    assert left == [".other.00005.a1b2c3d4.tmp", "sod1d.00005", "sod1d.00010", "sod1d.log", "sod1d.par", "sod1d.param",
                     "sod1d.steps.jsonl", "sod1d.tipsy"], left
     assert "removed 1 snapshots of an earlier run of sod1d" in lines
 
