@@ -125,6 +125,55 @@ def test_rerun_skips_finished_points(tiny_sweep):
     assert marker.stat().st_mtime_ns == before
 
 
+def _sweep(path, out, *extra):
+    return subprocess.run([sys.executable, "-m", "sphtest.cli", "sweep", str(path), "-o", str(out), "--jobs", "1",
+                           "--cache", str(out.parent / "cache"), *extra], capture_output=True, text=True,
+                          env=_env(), timeout=600)
+
+
+def test_an_edited_base_runs_its_points_again(tmp_path):
+    path = _sweep_file(tmp_path, nsmooth="[4]")
+    out = tmp_path / "out"
+    assert _sweep(path, out).returncode == 0
+    first = json.loads((out / "nSmooth-4" / "point.json").read_text())
+    again = _sweep(path, out)
+    assert "1 finished earlier, 0 to run" in again.stderr
+    path.write_text(path.read_text().replace("nSteps = 20, iOutInterval = 20", "nSteps = 24, iOutInterval = 24"))
+    edited = _sweep(path, out)
+    assert edited.returncode == 0, edited.stderr
+    assert "0 finished earlier, 1 to run" in edited.stderr
+    assert "1 finished with another configuration" in edited.stderr and "nSmooth-4" in edited.stderr
+    second = json.loads((out / "nSmooth-4" / "point.json").read_text())
+    assert second["configuration"] != first["configuration"]
+    assert int(_rows(out)["nSmooth-4"]["steps"]) == 24 and int(first["cost"]["steps"]) == 20
+
+
+def test_a_stage_past_its_time_limit_is_an_error_and_the_others_go_on(tmp_path):
+    path = _sweep_file(tmp_path, nsmooth="[4]", extra="""
+        [[point]]
+        nSmooth = 5
+        nSteps = 10000000
+        iOutInterval = 10000000
+        """)
+    start = time.monotonic()
+    proc = _sweep(path, tmp_path / "out", "--stage-timeout", "20")
+    assert proc.returncode == 3, proc.stderr
+    assert time.monotonic() - start < 300
+    rows = _rows(tmp_path / "out")
+    assert rows["nSmooth-4"]["verdict"] == "pass"
+    stuck = json.loads((tmp_path / "out" / "nSmooth-5_nSteps-10000000_iOutInterval-10000000" / "point.json").read_text())
+    assert stuck["verdict"] == "error" and "run: killed after the 20 s timeout" in stuck["error"]
+
+
+def test_stage_timeout_in_the_file_is_checked(tmp_path):
+    path = _sweep_file(tmp_path, nsmooth="[4]")
+    path.write_text(path.read_text().replace('name = "tiny"', 'name = "tiny"\nstage_timeout = -1'))
+    with pytest.raises(UserError, match=r"\[sweep\].stage_timeout: -1; expected seconds >= 0"):
+        sweep.load_sweep(path)
+    path.write_text(path.read_text().replace("stage_timeout = -1", "stage_timeout = 0"))
+    assert sweep.load_sweep(path).stage_timeout == 0
+
+
 def test_killed_sweep_resumes_without_redoing_finished_points(tmp_path):
     path = _sweep_file(tmp_path, nsmooth="[4, 5, 6]")
     out = tmp_path / "out"

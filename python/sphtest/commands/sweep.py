@@ -24,18 +24,23 @@ from ..progress import Progress
               help="sphtest's cache of glasses and ICs, shared with `sphtest ic` [default: $SPHTEST_CACHE, "
                    "else $XDG_CACHE_HOME/sphtest, else ~/.cache/sphtest].")
 @click.option("--engine", default=None, metavar="'CMD {par}'", help="Run the points on another code.")
+@click.option("--stage-timeout", type=click.FloatRange(min=0), default=None, metavar="SECONDS",
+              help="Time limit of each stage of a point; a stage past it is killed and the point recorded "
+                   "as an error [default: the file's stage_timeout, else 1800; 0: none].")
 @click.option("--retry-errors", is_flag=True, help="Run again the points that finished with an error.")
 @click.option("--list", "list_only", is_flag=True, help="List the points (and their folders) and exit.")
 @click.option("--quiet", "-q", is_flag=True,
               help="No progress (points done, each running point's stage and step; a bar with ETA on a "
                    "terminal, a line every 30 s otherwise).")
-def command(sweep_file, out_dir, jobs, threads_per_job, scheduler, cache, engine, retry_errors, list_only, quiet):
+def command(sweep_file, out_dir, jobs, threads_per_job, scheduler, cache, engine, stage_timeout, retry_errors,
+            list_only, quiet):
     """Run the points of SWEEP.toml (a [base] case and a [grid] / [[point]] list of overrides).
 
     Each point is a suite case (ic -> check -> run -> compare) in its own folder
     OUT/<point>/, finished when its point.json is written. A rerun skips finished
-    points, so a killed sweep continues where it stopped; a point that fails is
-    recorded with its error and the others go on. The table of every parameter,
+    points of the same configuration (an edit of [base] or of a file it names runs
+    them again), so a killed sweep continues where it stopped; a point that fails,
+    or a stage past its time limit, is recorded with its error and the others go on. The table of every parameter,
     metric and cost (wall and CPU seconds of the run, particle-steps, neighbour
     interactions, peak memory) is OUT/results.csv (and results.parquet with pyarrow);
     chart it with `sphtest chart OUT`.
@@ -59,7 +64,7 @@ def command(sweep_file, out_dir, jobs, threads_per_job, scheduler, cache, engine
     with Progress(None, f"sweep {sweep.name}", "point", quiet=quiet) as watch:
         records = sweep_mod.run_sweep(sweep, out_dir, jobs=jobs, threads_per_job=threads_per_job,
                                       scheduler=scheduler, cache=cache, retry_errors=retry_errors, progress=watch,
-                                      engine=engine)
+                                      engine=engine, stage_timeout=stage_timeout)
     verdicts = [r["verdict"] for r in records]
     counts = ", ".join(f"{verdicts.count(v)} {v}" for v in ("pass", "fail", "error") if verdicts.count(v))
     click.echo(f"sweep {sweep.name}: {len(records)} points ({counts}); table {out_dir / 'results.csv'}")

@@ -6,6 +6,7 @@ Sweep file format (documented in ``configs/sweeps/README.md``)::
     name = "sod-1d-nsmooth-kernel"
     description = "..."
     threads_per_job = 1                 # engine threads per point (--threads-per-job beats it)
+    stage_timeout = 1800                # seconds per stage of a point (--stage-timeout beats it; 0: none)
 
     [base]                              # a suite case without a name: ic or par+sidecar, set, compare, bounds
     ic = { test = "sod", preset = "ladder-1d", resolution = 160 }
@@ -23,7 +24,12 @@ Sweep file format (documented in ``configs/sweeps/README.md``)::
 
 Each point runs in ``<out>/<slug>/`` (the slug names its overrides) and writes
 ``point.json`` when it is finished, passed, failed or errored; a rerun skips the
-points that have one, so a killed sweep continues where it stopped. The table of
+points that have one for the same configuration (the whole case table after the
+overrides, the contents of the files it names, the engine), so a killed sweep
+continues where it stopped and an edit of ``[base]`` runs the points again. Each
+stage of a point has a time limit (``stage_timeout``, 1800 s unless the case, the
+file or ``--stage-timeout`` says otherwise; 0: none), so one point that never
+finishes is recorded as an error and does not block the others. The table of
 every point is ``<out>/results.csv`` (and ``results.parquet`` with pyarrow), with
 column roles in ``results.json``.
 """
@@ -51,6 +57,7 @@ from ..errors import UserError
 from .suite import (COST_COLUMNS, IC_OPTIONS, ChainOptions, _merge, case_from_table, flat_row, run_case, tomllib, write_results_csv)
 
 POINT_FILE = "point.json"
+STAGE_TIMEOUT = 1800.0  # seconds: hours-long stages are the thesis suite's, not a sweep point's
 _SLUG_MAX = 96
 
 
@@ -71,6 +78,7 @@ class Sweep:
     path: str
     description: str = ""
     threads_per_job: int = 1
+    stage_timeout: float = STAGE_TIMEOUT
     parameters: list = field(default_factory=list)   # the override keys, in file order
     points: list = field(default_factory=list)
 
@@ -151,13 +159,29 @@ def load_sweep(path) -> Sweep:
     tpj = head.get("threads_per_job", 1)
     if not isinstance(tpj, int) or tpj < 1:
         raise UserError(f"{path}: [sweep].threads_per_job: {tpj!r}; expected a whole number >= 1")
+    limit = head.get("stage_timeout", STAGE_TIMEOUT)
+    if isinstance(limit, bool) or not isinstance(limit, (int, float)) or not 0 <= limit < float("inf"):
+        raise UserError(f"{path}: [sweep].stage_timeout: {limit!r}; expected seconds >= 0 (0: no limit)")
     return Sweep(name=str(head.get("name", path.stem)), path=str(path.resolve()),
-                 description=str(head.get("description", "")), threads_per_job=tpj, parameters=parameters,
-                 points=points)
+                 description=str(head.get("description", "")), threads_per_job=tpj, stage_timeout=float(limit),
+                 parameters=parameters, points=points)
 
 
-def finished(point_dir: Path, overrides: dict) -> dict | None:
-    """The point's record if it finished earlier with the same overrides, else None."""
+def configuration(point: Point, base_dir, engine: str | None = None) -> str:
+    """A digest of what a point's result depends on: its whole case table (base and
+    overrides), the bytes of the files that table names, the engine."""
+    digest = hashlib.sha256(json.dumps({"table": point.table, "engine": engine}, sort_keys=True,
+                                       default=str).encode())
+    for key in ("par", "sidecar"):
+        if point.table.get(key):
+            named = Path(base_dir) / point.table[key]
+            digest.update(key.encode())
+            digest.update(named.read_bytes() if named.is_file() else b"(missing)")
+    return digest.hexdigest()
+
+
+def finished(point_dir: Path, config: str) -> dict | None:
+    """The point's record if it finished earlier with the same configuration, else None."""
     marker = Path(point_dir) / POINT_FILE
     if not marker.is_file():
         return None
@@ -165,10 +189,10 @@ def finished(point_dir: Path, overrides: dict) -> dict | None:
         rec = json.loads(marker.read_text())
     except ValueError:
         return None
-    return rec if rec.get("overrides") == json.loads(json.dumps(overrides)) else None
+    return rec if isinstance(rec, dict) and rec.get("configuration") == config else None
 
 
-def run_point(point: Point, point_dir, options: ChainOptions, base_dir: str, watch=None) -> dict:
+def run_point(point: Point, point_dir, options: ChainOptions, base_dir: str, watch=None, config: str = "") -> dict:
     """Run one point from scratch in ``point_dir``; write and return its record (``point.json``).
 
     Top level and picklable, so a Dask worker can run it (``watch``, a progress
@@ -188,6 +212,7 @@ def run_point(point: Point, point_dir, options: ChainOptions, base_dir: str, wat
                "parameters": dict(point.overrides), "scene": {}, "metrics": {}, "cost": {}, "traceback": traceback.format_exc()}
     rec["point"] = point.name
     rec["overrides"] = point.overrides
+    rec["configuration"] = config
     rec["point_seconds"] = time.perf_counter() - start
     write_text(point_dir / POINT_FILE, json.dumps(rec, indent=1, default=str))
     return rec
@@ -217,7 +242,7 @@ def jobs_and_threads(sweep: Sweep, jobs: int | None = None, threads_per_job: int
 
 def run_sweep(sweep: Sweep, out_dir, jobs: int | None = None, threads_per_job: int | None = None,
               scheduler: str | None = None, cache: str | None = None, retry_errors: bool = False,
-              progress=None, engine: str | None = None) -> list[dict]:
+              progress=None, engine: str | None = None, stage_timeout: float | None = None) -> list[dict]:
     """Run every unfinished point (locally with ``jobs`` at once, or on a Dask scheduler); write the table.
 
     ``progress`` (a ``sphtest.progress.Progress``) counts the points and shows each
@@ -227,20 +252,28 @@ def run_sweep(sweep: Sweep, out_dir, jobs: int | None = None, threads_per_job: i
     out_dir = Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
     jobs, tpj = jobs_and_threads(sweep, jobs, threads_per_job)
+    limit = sweep.stage_timeout if stage_timeout is None else stage_timeout
     options = ChainOptions(cache=str(cache_root(cache)), threads=tpj,
-                           quiet=True, engine=engine)
+                           quiet=True, engine=engine, timeout=limit or None)
     base_dir = str(Path(sweep.path).parent)
     records: dict[str, dict] = {}
-    todo = []
+    todo, configs, changed = [], {}, []
     for point in sweep.points:
-        done = finished(out_dir / point.name, point.overrides)
+        configs[point.name] = configuration(point, base_dir, engine)
+        done = finished(out_dir / point.name, configs[point.name])
         if done and (not retry_errors or done.get("verdict") != "error"):
             records[point.name] = done
         else:
             todo.append(point)
+            if done is None and (out_dir / point.name / POINT_FILE).is_file():
+                changed.append(point.name)
     if progress is not None:
         progress.write(f"sweep {sweep.name}: {len(sweep.points)} points, {len(records)} finished earlier, "
                        f"{len(todo)} to run ({'dask ' + scheduler if scheduler else f'{jobs} jobs'} x {tpj} threads)")
+        if changed:
+            progress.write(f"{len(changed)} finished with another configuration ([base], a file it names or the "
+                           f"engine changed since), run again: {', '.join(changed[:5])}"
+                           f"{' ...' if len(changed) > 5 else ''}")
         progress.start(len(sweep.points), initial=len(records))
     watch = progress
 
@@ -256,7 +289,8 @@ def run_sweep(sweep: Sweep, out_dir, jobs: int | None = None, threads_per_job: i
         from distributed import as_completed as dask_completed
         client = _client(scheduler)
         try:
-            futures = [client.submit(run_point, p, str(out_dir / p.name), options, base_dir, pure=False,
+            futures = [client.submit(run_point, p, str(out_dir / p.name), options, base_dir, None,
+                                     configs[p.name], pure=False,
                                      key=f"sphtest-{sweep.name}-{p.name}-{time.time_ns()}") for p in todo]
             if progress is not None:
                 progress.running("dask", lambda: f"{sum(not f.done() for f in futures)} points out")
@@ -268,10 +302,11 @@ def run_sweep(sweep: Sweep, out_dir, jobs: int | None = None, threads_per_job: i
             client.close()
     elif jobs == 1:
         for p in todo:
-            note(run_point(p, out_dir / p.name, options, base_dir, watch))
+            note(run_point(p, out_dir / p.name, options, base_dir, watch, configs[p.name]))
     else:
         with ThreadPoolExecutor(max_workers=jobs) as pool:
-            futures = [pool.submit(run_point, p, out_dir / p.name, options, base_dir, watch) for p in todo]
+            futures = [pool.submit(run_point, p, out_dir / p.name, options, base_dir, watch, configs[p.name])
+                       for p in todo]
             for fut in as_completed(futures):
                 note(fut.result())
     ordered = [records[p.name] for p in sweep.points]
