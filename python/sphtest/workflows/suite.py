@@ -695,8 +695,9 @@ class CaseRun:
             self.run_record = external.read_record(self.dir, IC_PREFIX)
             if self.run_record is None:
                 raise StageFailed(res.error or "run: wrote no run record")
-            _progress(self.options, self.case, f"{self.options.code}: {self.run_record['status']} "
-                                               f"{self.run_record.get('reason', '')}".rstrip())
+            if self.watch is not None:
+                self.watch.write(f"{self.case.name}: {self.options.code}: {self.run_record['status']} "
+                                 f"{self.run_record.get('reason', '')}".rstrip())
             suite_codes.apply_outcome(self.record, self.run_record)
         snaps = self.driver.snapshots(self.dir, IC_PREFIX)
         if not snaps:
