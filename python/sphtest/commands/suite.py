@@ -92,7 +92,8 @@ def command(name, out_dir, cases, maxes, engine, code, code_paths, budget, stall
     Results go to sphtest-results/<suite>-<code>; results.csv carries the code, its
     version and build options, and the cost by the code's own logs.
 
-    `sphtest suite smoke` takes about a minute on 2 cores and needs nothing prepared.
+    `sphtest suite smoke` takes about 3 minutes on 2 cores from an empty cache and
+    needs nothing prepared.
     """
     from ..workflows import suite as suite_mod
 
