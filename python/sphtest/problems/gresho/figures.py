@@ -16,14 +16,16 @@ def draw_profile(ax, prof, label: str | None = None, color: str = "tab:orange", 
         ax.axvline(r, color="0.75", lw=0.5, ls=":")
     ax.set_xlim(0.0, prof["line_r"][-1])
     ax.set_ylim(-0.1, 1.15)
-    ax.set_ylabel(r"$v_\phi$")
+    ax.set_ylabel(r"azimuthal velocity $v_\phi$ [peak speed]")
 
 
 def draw_map(fig, ax, prof) -> None:
     """The particles in the plane coloured by v_phi, the vortex's rings drawn."""
     pos = np.asarray(prof["pos"])[:, :2] - np.asarray(prof["centre"][:2])
     _, vphi, _ = exact.azimuthal(pos, prof["vel"])
-    plane_map(fig, ax, pos, vphi, r"$v_\phi$", vmin=0.0, vmax=1.0)
+    plane_map(fig, ax, pos, vphi, r"$v_\phi$ [peak speed]", vmin=0.0, vmax=1.0)
+    ax.set_xlabel("x − vortex centre [box length]")
+    ax.set_ylabel("y − vortex centre [box length]")
     t = np.linspace(0, 2 * np.pi, 200)
     for r in (exact.R_PEAK, exact.R_EDGE):
         ax.plot(r * np.cos(t), r * np.sin(t), color="w", lw=0.6, ls="--")
@@ -42,11 +44,15 @@ def gresho_figure(score, path, info: dict, verdict: str | None = None) -> None:
     ok = np.isfinite(prof["mean"])
     res.plot(prof["centres"][ok], (prof["mean"] - prof["exact_mean"])[ok], color="tab:red", lw=0.8)
     res.axhline(0.0, color="k", lw=0.5)
-    res.set_xlabel("r")
-    res.set_ylabel("resid.", fontsize=8)
+    res.set_xlabel("r, distance from the vortex centre [box length]")
+    res.set_ylabel("bin mean − exact\n" + r"$v_\phi$ (as L1_vphi_binned)", fontsize=7)
     draw_map(fig, fig.add_subplot(grid[:, 1]), prof)
     info_panel(fig.add_subplot(grid[:, 2]), info, score.metrics, verdict)
     fig.suptitle(f"Gresho-Chan vortex: {info.get('snapshot', '')}  t = {score.time:.5g}")
+    fig.subplots_adjust(bottom=0.16)  # room for the note under the axes
+    fig.text(0.05, 0.005, "Dimensionless units: the unit box, density 1, peak speed 1 at r = 0.2.\nThe vortex is "
+             "steady, so the exact curve at any time is the initial one; the dotted lines mark r = 0.2 and 0.4.",
+             fontsize=8, color="0.3")
     save_png(fig, path)
 
 
@@ -54,7 +60,7 @@ def pair_rows() -> list:
     """The stability suite's panels of a Gresho variant: v_phi(r) against the exact vortex, the v_phi map."""
     def profile(fig, ax, score):
         draw_profile(ax, score.profile)
-        ax.set_xlabel("r")
+        ax.set_xlabel("r [box length]")
         ax.legend(fontsize=7, loc="upper right")
 
     def plane(fig, ax, score):

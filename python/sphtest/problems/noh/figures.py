@@ -18,7 +18,7 @@ def draw_density(ax, prof, label: str | None = None, color: str = "tab:orange", 
     binned_panel(ax, prof["r"], prof["rho"], prof["centres"], prof["mean"], prof["std"], prof["line_r"],
                  prof["line_rho"], color=color, label=label, points=points)
     ax.axvline(prof["r_s"], color="0.6", ls=":", lw=0.8)
-    ax.set_ylabel(r"$\rho$")
+    ax.set_ylabel(r"density $\rho$ [initial density]")
 
 
 def draw_centre(ax, prof, color: str = "tab:orange") -> None:
@@ -38,7 +38,7 @@ def draw_centre(ax, prof, color: str = "tab:orange") -> None:
         ax.axvspan(lo, min(hi, r_in), color="tab:green", alpha=0.08, lw=0)
     ax.set_xlim(0.0, r_in)
     ax.set_ylim(0.0, 1.15 * prof["rho_post"])
-    ax.set_xlabel(f"r (centre: {CENTRE_H:g} h)", fontsize=8)
+    ax.set_xlabel(f"r, inner {CENTRE_H:g} h magnified", fontsize=8)
     ax.tick_params(labelsize=7)
 
 
@@ -49,8 +49,8 @@ def draw_entropy(ax, prof, label: str | None = None, color: str = "tab:purple") 
                 label=label or "binned mean")
     ax.axhline(1.0, color="k", lw=1.0)
     ax.axvline(prof["r_s"], color="0.6", ls=":", lw=0.8)
-    ax.set_ylabel(r"$A / A_2$")
-    ax.set_xlabel("r")
+    ax.set_ylabel("entropy function\n" + r"$A / A_2$ (post-shock exact)", fontsize=8)
+    ax.set_xlabel("r, distance from the centre [code length]")
 
 
 def draw_map(fig, ax, prof) -> None:
@@ -59,7 +59,9 @@ def draw_map(fig, ax, prof) -> None:
     near = np.all(np.abs(pos[:, :2] - centre[:2]) < 2.0 * prof["r_s"], axis=1)
     if prof["dim"] >= 3:
         near &= np.abs(pos[:, 2] - centre[2]) < 2.0 * prof["h"]
-    plane_map(fig, ax, pos[near], rho[near], r"$\rho$", order_by_value=True)
+    plane_map(fig, ax, pos[near], rho[near], r"$\rho$ [initial density]", order_by_value=True)
+    ax.set_xlabel("x [code length]")
+    ax.set_ylabel("y [code length]")
     ax.set_title("slice through the centre" if prof["dim"] >= 3 else "particles", fontsize=9)
 
 
@@ -80,6 +82,11 @@ def noh_figure(score, path, info: dict, verdict: str | None = None) -> None:
     draw_map(fig, fig.add_subplot(grid[:, 1]), prof)
     info_panel(fig.add_subplot(grid[:, 2]), info, score.metrics, verdict)
     fig.suptitle(f"Noh implosion ({prof['dim']}D): {info.get('snapshot', '')}  t = {score.time:.5g}")
+    fig.subplots_adjust(bottom=0.16)  # room for the note under the axes
+    fig.text(0.05, 0.005, "Dimensionless code units: the box [-1, 1), initial density 1, inflow speed 1. Exact: a shock at r = t/3 "
+             "(dotted), post-shock density rho_2 (black).\nInset: the red band is the centre whose dip is "
+             "centre_rho_dip, the green band the plateau window. Wall heating: A / A_2 above 1 at the centre.",
+             fontsize=8, color="0.3")
     save_png(fig, path)
 
 
@@ -87,7 +94,7 @@ def pair_rows() -> list:
     """The stability suite's panels of a Noh variant: the magnified centre's density, A/A_2(r)."""
     def centre(fig, ax, score):
         draw_centre(ax, score.profile)
-        ax.set_ylabel(r"$\rho$")
+        ax.set_ylabel(r"$\rho$ [initial density]")
         ax.legend(fontsize=7, loc="lower right")
 
     def entropy(fig, ax, score):

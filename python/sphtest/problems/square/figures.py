@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+from matplotlib import patheffects
 from matplotlib.figure import Figure
 
 from ...scoring.plots import info_panel, save_png, subset
@@ -19,8 +20,10 @@ def square_figure(score, path, info: dict, verdict: str | None = None) -> None:
     order = np.argsort(rho)
     im = ax.scatter(pos[order, 0], pos[order, 1], c=rho[order], s=4.0 * 1024 / max(len(rho), 1) + 0.5,
                     cmap="viridis", vmin=prof["rho_gas"], vmax=prof["rho_square"], rasterized=True)
-    fig.colorbar(im, ax=ax, shrink=0.85, label=r"$\rho$")
-    ax.plot([-a, a, a, -a, -a], [-a, -a, a, a, -a], "w--", lw=1.2, label="exact square (the IC's outline)")
+    fig.colorbar(im, ax=ax, shrink=0.85, label=r"density $\rho$ [code]")
+    edge = [patheffects.Stroke(linewidth=2.6, foreground="k"), patheffects.Normal()]  # visible on any colour
+    ax.plot([-a, a, a, -a, -a], [-a, -a, a, a, -a], "w--", lw=1.2, zorder=4, path_effects=edge,
+            label="exact square (the IC's outline)")
     theta, r_b = prof["theta"], prof["r_b"]
     ax.plot(np.append(r_b * np.cos(theta), r_b[0] * np.cos(theta[0])),
             np.append(r_b * np.sin(theta), r_b[0] * np.sin(theta[0])), color="tab:red", lw=1.0,
@@ -29,8 +32,8 @@ def square_figure(score, path, info: dict, verdict: str | None = None) -> None:
     ax.set_xlim(-half, half)
     ax.set_ylim(-half, half)
     ax.set_aspect("equal")
-    ax.set_xlabel("x - x_c(t)")
-    ax.set_ylabel("y - y_c(t)")
+    ax.set_xlabel("x − square centre at t [code length]")
+    ax.set_ylabel("y − square centre at t [code length]")
     ax.legend(fontsize=7, loc="upper right")
 
     pr = fig.add_subplot(grid[0, 1])
@@ -39,8 +42,8 @@ def square_figure(score, path, info: dict, verdict: str | None = None) -> None:
     pr.plot(sd[keep], prof["P"][keep] / prof["P0"], ".", ms=1.5, color="tab:blue", alpha=0.5, rasterized=True)
     pr.axhline(1.0, color="k", lw=0.8, label="exact")
     pr.axvline(0.0, color="0.5", ls=":", lw=0.8)
-    pr.set_xlabel("distance from the exact square's boundary (negative inside)")
-    pr.set_ylabel(r"$P / P_0$")
+    pr.set_xlabel("distance from the exact square's boundary [code length] (negative inside)")
+    pr.set_ylabel(r"pressure $P / P_0$ (uniform in the IC)")
     pr.legend(fontsize=7)
     info_panel(fig.add_subplot(grid[0, 2]), info, score.metrics, verdict)
     fig.suptitle(f"Square test: {info.get('snapshot', '')}  t = {score.time:.4g}")
