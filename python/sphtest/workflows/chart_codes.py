@@ -65,43 +65,77 @@ def fronts(rows: list[dict], metric: str, cost: str) -> dict:
     return out
 
 
+MARKERS = "os^DvPX*<>ph"
+
+
+def _not_charted(rows: list[dict], metric: str) -> str:
+    """One line per code counting the cases left off the chart: by verdict, or without the metric."""
+    parts = []
+    for code in dict.fromkeys(r["code"] for r in rows):
+        counts = {}
+        for r in rows:
+            if r["code"] != code:
+                continue
+            why = r.get("verdict") if r.get("verdict") not in ("pass", "fail") else None
+            if why is None and not isinstance(r.get(metric), (int, float)):
+                why = f"without {metric}"
+            if why:
+                counts[why] = counts.get(why, 0) + 1
+        if counts:
+            parts.append(f"{code}: " + ", ".join(f"{n} {v}" for v, n in counts.items()))
+    return "not on the chart: " + "; ".join(parts) if parts else ""
+
+
 def _plot(path: Path, rows: list[dict], metric: str):
+    """Colour: the code; marker: the case (the same case on every code reads across); hollow: a failed bound."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+    from matplotlib.ticker import FuncFormatter
 
     codes = list(dict.fromkeys(r["code"] for r in rows))
     colours = {code: f"C{i % 10}" for i, code in enumerate(codes)}
-    fig, axes = plt.subplots(1, 2, figsize=(13, 5.5))
+    cases = list(dict.fromkeys(r.get("case", "") for r in usable(rows, metric, "wall_seconds")))
+    markers = {case: MARKERS[i % len(MARKERS)] for i, case in enumerate(cases)}
+    fig, axes = plt.subplots(1, 2, figsize=(13, 6))
     for ax, (cost, title) in zip(axes, COSTS.items()):
         here = usable(rows, metric, cost)
-        for code in codes:
-            mine = [r for r in here if r["code"] == code]
-            if not mine:
-                continue
-            x = np.array([r[cost] for r in mine])
-            y = np.array([abs(r[metric]) for r in mine])
-            version = mine[0].get("code_version")
-            ax.loglog(x, y, "o", color=colours[code], label=f"{code} {version or ''}".strip())
-            for r in mine:
-                ax.annotate(str(r.get("case", "")), (r[cost], abs(r[metric])), fontsize=6, xytext=(3, 3),
-                            textcoords="offset points", color=colours[code])
+        for r in here:
+            colour = colours[r["code"]]
+            ax.loglog(r[cost], abs(r[metric]), markers.get(r.get("case", ""), "o"), ms=9, mew=1.6, color=colour,
+                      mfc=colour if r.get("verdict") == "pass" else "none")
         for code, front in fronts(here, metric, cost).items():
-            if len(front) < 1:
-                continue
             x = [r[cost] for r in front]
             y = [abs(r[metric]) for r in front]
             if code == "all codes":
-                ax.loglog(x, y, "-", color="k", lw=2.2, alpha=0.6, label="Pareto front, all codes")
+                ax.loglog(x, y, "-", color="k", lw=2.2, alpha=0.45, zorder=0)
             else:
-                ax.loglog(x, y, "--", color=colours[code], lw=1)
+                ax.loglog(x, y, "--", color=colours[code], lw=1, zorder=0)
+        ax.margins(0.12)
+        for axis in (ax.xaxis, ax.yaxis):  # 1, 2, 5 per decade: no crowded labels over a short range
+            axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+            axis.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}" if f"{v:.0e}"[0] in "25" else ""))
         ax.set_xlabel(title)
         ax.set_ylabel(f"|{metric}|")
         ax.set_title(f"{metric} against {title.split(' [')[0]}")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.suptitle("one colour per code; dashed: each code's Pareto front", fontsize=9)
-    fig.tight_layout()
+    versions = {}
+    for r in rows:
+        versions.setdefault(r["code"], None)
+        versions[r["code"]] = versions[r["code"]] or r.get("code_version")
+    handles = [Line2D([], [], ls="", marker="o", ms=9, color=colours[c], label=f"{c} {versions[c] or ''}".strip())
+               for c in codes]
+    handles += [Line2D([], [], ls="--", color="grey", lw=1, label="Pareto front of a code"),
+                Line2D([], [], ls="-", color="k", lw=2.2, alpha=0.45, label="Pareto front, all codes")]
+    handles += [Line2D([], [], ls="", marker=markers[c], ms=9, color="grey",
+                       label=c) for c in cases]
+    handles += [Line2D([], [], ls="", marker="o", ms=9, mew=1.6, color="grey", mfc="none", label="a bound failed")]
+    fig.legend(handles=handles, loc="lower center", ncol=(len(handles) + 1) // 2, fontsize=9, frameon=False)
+    note = _not_charted(rows, metric)
+    fig.suptitle(f"|{metric}| per case, one colour per code, one marker per case (filled: every bound met)"
+                 + (f"\n{note}" if note else ""), fontsize=10)
+    fig.tight_layout(rect=(0, 0.11, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
