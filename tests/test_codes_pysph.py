@@ -28,8 +28,16 @@ def test_venv_folder_and_console_script_lead_to_the_python(tmp_path, monkeypatch
     script = venv / "bin" / "pysph"
     script.write_text(f"#!{venv / 'bin' / 'python'}\nimport sys\n")
     script.chmod(0o755)
+    (venv / "bin" / "python").write_text("")
     assert pysph.DRIVER.expand(str(venv)) == [str(venv / "bin" / "python")]
     assert pysph.DRIVER.expand(str(script)) == [str(venv / "bin" / "python")]
+    # a folder of binaries (not a venv): its pysph script stands for the script's Python, others for nothing
+    assert pysph.DRIVER.expand(str(venv / "bin")) == [str(venv / "bin" / "python")]
+    other = tmp_path / "bin"
+    other.mkdir()
+    (other / "swift").write_text("")
+    (other / "swift").chmod(0o755)
+    assert pysph.DRIVER.expand(str(other)) == []
     monkeypatch.setenv("PATH", str(venv / "bin"))
     monkeypatch.delenv("SPHTEST_PYSPH", raising=False)
     monkeypatch.setenv("SPHTEST_CODES_CONFIG", str(tmp_path / "none.toml"))

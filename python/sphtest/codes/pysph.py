@@ -54,10 +54,12 @@ class PySPH(base.Driver):
     slowdown = 300.0
 
     def expand(self, entry: str) -> list[str]:
-        """A venv folder stands for its Python; a ``pysph`` console script for its interpreter."""
+        """A venv folder stands for its Python; a ``pysph`` console script (alone or in a folder) for its interpreter."""
         path = Path(entry).expanduser()
-        if path.is_dir():
+        if path.is_dir() and (path / "bin" / "python").exists():
             return [str(path / "bin" / "python")]
+        if path.is_dir():  # not a venv: a folder of binaries, as for the other codes
+            return [_interpreter_of(p) or p for p in super().expand(entry)]
         if path.name == "pysph":
             return [_interpreter_of(str(path)) or str(path)]
         return [str(path)]
