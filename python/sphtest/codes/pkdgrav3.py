@@ -124,7 +124,9 @@ class Pkdgrav3(base.Driver):
         rows = self.settings(run)
         if soft is not None:
             rows.append(base.Setting("(no dSoft)", None, "dSoft", soft, SOFTENING_NOTE))
-        return base.Plan(argv=argv, env=env, files=[par], settings=rows, logs=[folder / f"{run.outname}.log"])
+        # its stdout says where it is (which walk, which step); its .log holds only energy rows
+        return base.Plan(argv=argv, env=env, files=[par], settings=rows,
+                         logs=[folder / f"{run.outname}.{self.name}.out", folder / f"{run.outname}.log"])
 
     def snapshots(self, run: base.RunInput, folder: Path) -> list[base.SnapshotRef]:
         wanted = set(run.output_steps())
