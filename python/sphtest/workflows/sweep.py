@@ -42,11 +42,10 @@ import json
 import os
 import re
 import shutil
-import sys
 import time
 import traceback
 from concurrent.futures import ThreadPoolExecutor, as_completed
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..engine.threads import available_cores, fit_jobs
@@ -54,7 +53,8 @@ from ..io.atomic import write_text
 from ..io.cache import root as cache_root
 from ..io.files import read_text
 from ..errors import UserError
-from .suite import (COST_COLUMNS, IC_OPTIONS, ChainOptions, _merge, case_from_table, flat_row, run_case, tomllib, write_results_csv)
+from .suite import (COST_COLUMNS, IC_OPTIONS, ChainOptions, case_from_table, run_case, tomllib,
+                    write_results_csv)
 
 POINT_FILE = "point.json"
 STAGE_TIMEOUT = 1800.0  # seconds: hours-long stages are the thesis suite's, not a sweep point's
@@ -240,6 +240,59 @@ def jobs_and_threads(sweep: Sweep, jobs: int | None = None, threads_per_job: int
                     threads_given=threads_per_job is not None, widest=widest)
 
 
+@dataclass
+class _Plan:
+    """What a sweep run does: the points to run, the records of those finished earlier."""
+
+    todo: list
+    records: dict
+    configs: dict
+    changed: list   # finished earlier with another configuration: run again
+
+
+def _plan(sweep: Sweep, out_dir: Path, base_dir: str, engine: str | None, retry_errors: bool) -> _Plan:
+    plan = _Plan([], {}, {}, [])
+    for point in sweep.points:
+        plan.configs[point.name] = configuration(point, base_dir, engine)
+        done = finished(out_dir / point.name, plan.configs[point.name])
+        if done and (not retry_errors or done.get("verdict") != "error"):
+            plan.records[point.name] = done
+        else:
+            plan.todo.append(point)
+            if done is None and (out_dir / point.name / POINT_FILE).is_file():
+                plan.changed.append(point.name)
+    return plan
+
+
+def _run_on_dask(scheduler: str, sweep: Sweep, plan: _Plan, out_dir: Path, options, base_dir: str, note, progress):
+    from distributed import as_completed as dask_completed
+    client = _client(scheduler)
+    try:
+        futures = [client.submit(run_point, p, str(out_dir / p.name), options, base_dir, None,
+                                 plan.configs[p.name], pure=False,
+                                 key=f"sphtest-{sweep.name}-{p.name}-{time.time_ns()}") for p in plan.todo]
+        if progress is not None:
+            progress.running("dask", lambda: f"{sum(not f.done() for f in futures)} points out")
+        for fut in dask_completed(futures):
+            note(fut.result())
+    finally:
+        if progress is not None:
+            progress.done("dask")
+        client.close()
+
+
+def _run_here(jobs: int, plan: _Plan, out_dir: Path, options, base_dir: str, note, progress):
+    if jobs == 1:
+        for p in plan.todo:
+            note(run_point(p, out_dir / p.name, options, base_dir, progress, plan.configs[p.name]))
+        return
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        futures = [pool.submit(run_point, p, out_dir / p.name, options, base_dir, progress, plan.configs[p.name])
+                   for p in plan.todo]
+        for fut in as_completed(futures):
+            note(fut.result())
+
+
 def run_sweep(sweep: Sweep, out_dir, jobs: int | None = None, threads_per_job: int | None = None,
               scheduler: str | None = None, cache: str | None = None, retry_errors: bool = False,
               progress=None, engine: str | None = None, stage_timeout: float | None = None) -> list[dict]:
@@ -256,29 +309,19 @@ def run_sweep(sweep: Sweep, out_dir, jobs: int | None = None, threads_per_job: i
     options = ChainOptions(cache=str(cache_root(cache)), threads=tpj,
                            quiet=True, engine=engine, timeout=limit or None)
     base_dir = str(Path(sweep.path).parent)
-    records: dict[str, dict] = {}
-    todo, configs, changed = [], {}, []
-    for point in sweep.points:
-        configs[point.name] = configuration(point, base_dir, engine)
-        done = finished(out_dir / point.name, configs[point.name])
-        if done and (not retry_errors or done.get("verdict") != "error"):
-            records[point.name] = done
-        else:
-            todo.append(point)
-            if done is None and (out_dir / point.name / POINT_FILE).is_file():
-                changed.append(point.name)
+    plan = _plan(sweep, out_dir, base_dir, engine, retry_errors)
     if progress is not None:
-        progress.write(f"sweep {sweep.name}: {len(sweep.points)} points, {len(records)} finished earlier, "
-                       f"{len(todo)} to run ({'dask ' + scheduler if scheduler else f'{jobs} jobs'} x {tpj} threads)")
-        if changed:
-            progress.write(f"{len(changed)} finished with another configuration ([base], a file it names or the "
-                           f"engine changed since), run again: {', '.join(changed[:5])}"
-                           f"{' ...' if len(changed) > 5 else ''}")
-        progress.start(len(sweep.points), initial=len(records))
-    watch = progress
+        progress.write(f"sweep {sweep.name}: {len(sweep.points)} points, {len(plan.records)} finished earlier, "
+                       f"{len(plan.todo)} to run ({'dask ' + scheduler if scheduler else f'{jobs} jobs'} x {tpj} "
+                       "threads)")
+        if plan.changed:
+            progress.write(f"{len(plan.changed)} finished with another configuration ([base], a file it names or "
+                           f"the engine changed since), run again: {', '.join(plan.changed[:5])}"
+                           f"{' ...' if len(plan.changed) > 5 else ''}")
+        progress.start(len(sweep.points), initial=len(plan.records))
 
     def note(rec):
-        records[rec["point"]] = rec
+        plan.records[rec["point"]] = rec
         if progress is not None:
             extra = rec.get("error") or ", ".join(rec.get("failed", []))
             progress.write(f"{rec['point']}: {rec['verdict'].upper()} in {rec.get('point_seconds', 0):.1f} s"
@@ -286,30 +329,10 @@ def run_sweep(sweep: Sweep, out_dir, jobs: int | None = None, threads_per_job: i
             progress.update(1)
 
     if scheduler:
-        from distributed import as_completed as dask_completed
-        client = _client(scheduler)
-        try:
-            futures = [client.submit(run_point, p, str(out_dir / p.name), options, base_dir, None,
-                                     configs[p.name], pure=False,
-                                     key=f"sphtest-{sweep.name}-{p.name}-{time.time_ns()}") for p in todo]
-            if progress is not None:
-                progress.running("dask", lambda: f"{sum(not f.done() for f in futures)} points out")
-            for fut in dask_completed(futures):
-                note(fut.result())
-        finally:
-            if progress is not None:
-                progress.done("dask")
-            client.close()
-    elif jobs == 1:
-        for p in todo:
-            note(run_point(p, out_dir / p.name, options, base_dir, watch, configs[p.name]))
+        _run_on_dask(scheduler, sweep, plan, out_dir, options, base_dir, note, progress)
     else:
-        with ThreadPoolExecutor(max_workers=jobs) as pool:
-            futures = [pool.submit(run_point, p, out_dir / p.name, options, base_dir, watch, configs[p.name])
-                       for p in todo]
-            for fut in as_completed(futures):
-                note(fut.result())
-    ordered = [records[p.name] for p in sweep.points]
+        _run_here(jobs, plan, out_dir, options, base_dir, note, progress)
+    ordered = [plan.records[p.name] for p in sweep.points]
     write_table(out_dir, sweep, ordered)
     return ordered
 
