@@ -59,20 +59,21 @@ def uniform_layout(test: str, dim: int, resolution, side: float = 1.0, dims=(1, 
 
 def flow_ic(test: str, layout: UniformLayout, block, *, rho0: float, velocity, pressure, gamma: float,
             kernel: int, n_smooth: float, run: dict, preset: str | None, n_steps: int, dDelta: float,
-            out_interval: int, eta_courant: float, comment: str):
+            out_interval: int, eta_courant: float, comment: str, density=None):
     """A flow set on a uniform glass: ``velocity(pos)`` and ``pressure(pos)`` at each particle.
 
-    Equal masses of mean density ``rho0``; the pressure goes in through
-    u_i = P_i / ((gamma - 1) rho_i), rho_i the glass's own SPH density with the run's
-    kernel and nSmooth, so each particle starts at its exact pressure however the
-    glass's density scatters. Dimensionless units (pkdgrav3 without dKpcUnit/dMsolUnit).
+    Equal masses of mean density ``rho0``, or with ``density(pos)`` masses in proportion
+    to it (m_i = density(pos_i) V / N: a density profile by mass on the one glass). The
+    pressure goes in through u_i = P_i / ((gamma - 1) rho_i), rho_i the glass's own SPH
+    density with the run's kernel and nSmooth, so each particle starts at its exact
+    pressure however the glass's density scatters. Dimensionless units (pkdgrav3 without dKpcUnit/dMsolUnit).
     The scene holds ``kinetic0`` and ``thermal0``, the energies of the particles as
     written (float32 masses and velocities), which the scores measure losses against.
     """
     common.check_block(block, layout.shape, layout.box, f"{test}: glass")
     units = Units.dimensionless()
-    mass = layout.particle_mass(rho0)
     pos = np.asarray(block.pos, dtype=np.float64)
+    mass = layout.particle_mass(rho0) if density is None else layout.particle_mass(1.0) * density(pos)
     rho, fball = common.density_pass(pos, mass, layout.box, layout.dim, gamma, n_smooth, kernel)
     u = pressure(pos) / ((gamma - 1.0) * rho)
     snap = tipsy.gas_snapshot(0.0, mass, pos, velocity(pos), rho=rho, hsmooth=fball / 2.0, metals=0.0, phi=0.0,
@@ -87,5 +88,6 @@ def flow_ic(test: str, layout: UniformLayout, block, *, rho0: float, velocity, p
     v32 = np.column_stack([snap.gas[c] for c in ("vx", "vy", "vz")[:layout.dim]]).astype(np.float64)
     scene.update({"rho0": float(rho0), "centre": [0.0, 0.0, 0.0],
                   "kinetic0": float(0.5 * np.sum(m32 * np.sum(v32 ** 2, axis=1))), "thermal0": float(np.sum(m32 * u)),
-                  "t_end": n_steps * dDelta, "n_smooth": float(n_smooth), "particle_mass": mass})
+                  "t_end": n_steps * dDelta, "n_smooth": float(n_smooth),
+                  "particle_mass": float(np.mean(mass))})
     return common.IC(snap, parameters, scene, comment)
