@@ -31,7 +31,7 @@ import importlib
 from ..errors import UserError
 
 # Registered problems, in the order `sphtest ic --help` lists them.
-_PACKAGES = ("sod", "sedov", "square", "gresho", "noh")
+_PACKAGES = ("sod", "sedov", "square", "gresho", "noh", "kh")
 
 
 def names() -> tuple:
