@@ -202,3 +202,16 @@ def test_gresho_constant_viscosity_damps_the_vortex_balsara_keeps_it(tmp_path, g
     assert const["ok"] and switch["ok"]
     assert const["value"] > 1.3 * const["threshold"] and switch["value"] < 0.7 * switch["threshold"]
     assert const["also"]["L1_vphi_binned"] > 2 * switch["also"]["L1_vphi_binned"]
+
+
+@pytest.mark.slow
+def test_kh_constant_viscosity_stops_the_mode_balsara_lets_it_grow(tmp_path, glass_cache):
+    """96^2 band to t = 1: ln(M / M_linear) against the threshold; the pair figure drawn."""
+    records = run("kh-viscosity", tmp_path, glass_cache)
+    const, switch, cond = records["alpha-1-constant"], records["balsara"], records["balsara+conductivity"]
+    assert const["ok"] and switch["ok"] and cond["ok"]
+    assert abs(const["value"]) > 1.3 * const["threshold"] and abs(switch["value"]) < 0.65 * switch["threshold"]
+    # Measured: M = 0.0044 (decaying from the seed's 0.01) against 0.019 with the switch.
+    assert switch["also"]["mode_amplitude"] > 3.0 * const["also"]["mode_amplitude"]
+    assert const["also"]["mode_amplitude"] < 0.01 < switch["also"]["mode_amplitude"]
+    assert (tmp_path / "kh-viscosity" / "kh-viscosity.png").read_bytes()[:4] == b"\x89PNG"

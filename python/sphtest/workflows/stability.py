@@ -27,6 +27,8 @@ case                      variants (expected)                                   
                                                                                    loss at t = 1
 ``noh-wall-heating``      no conductivity (fails), dSphConductivity 1 (passes)     centre entropy excess
                                                                                    over the plateau's
+``kh-viscosity``          constant alpha 1 (fails), Balsara's switch, + the        seeded mode against
+                          conductivity (pass), McNally's band at 64^2 to t = 1     linear theory
 ========================  ======================================================  =====================
 
 Every run goes the way a user's does: the IC triple is written with
@@ -64,6 +66,7 @@ from .stability_report import plain_table, write_reports
 from ..problems import common
 from ..problems.gresho import ic as gresho, presets as gresho_presets
 from ..problems.noh import ic as noh, presets as noh_presets
+from ..problems.kh import ic as kh, presets as kh_presets
 from ..problems.sedov import ic as sedov
 from ..problems.sod import ic as sod
 from ..problems.square import ic as square
@@ -188,8 +191,10 @@ def load_settings(par: Path, threads: int) -> runner.RunSettings:
 
 
 def run_variant(ic: common.IC, folder: Path, variant: Variant, ctx: Context, *, stop_on_escape: bool = True,
-                n_steps: int | None = None) -> Run:
+                n_steps: int | None = None, observe: Callable | None = None) -> Run:
     """Write, load and run a variant step by step; stop at the first runaway (guard fault or escape).
+
+    ``observe(step, engine)``, if given, is called after every completed base step.
 
     Escapes are counted with :func:`detectors.escaped_particles` between base steps;
     a run that has lost particles across the box is not continued (its next steps
@@ -212,6 +217,8 @@ def run_variant(ic: common.IC, folder: Path, variant: Variant, ctx: Context, *, 
             run.escaped_step = step
             break
         run.steps_done = step
+        if observe is not None:
+            observe(step, eng)
         esc = detectors.escaped_particles(before, eng.get("pos"), box)
         if not esc.passed:
             run.escaped, run.escaped_step = int(esc.value), step
@@ -388,10 +395,12 @@ SQUARE_RESOLUTION = 64
 
 def run_square(case: Case, variant: Variant, ctx: Context) -> Outcome:
     """The square test's edge bulge (score's edge_err), its corners and contact pressure beside it."""
+    from ..problems.square.figures import pair_rows
     ic, ic_seconds = ctx.ic(f"square-{SQUARE_RESOLUTION}", lambda: square.make_square(
         2, SQUARE_RESOLUTION, cache=ctx.cache, glass_options=GLASS_OPTIONS[2], preset="stability"))
     return _scored_outcome(case, variant, ctx, ic, ic_seconds,
-                           ("corner_rounding", "boundary_dev", "pressure_blip", "v_rms"))
+                           ("corner_rounding", "boundary_dev", "pressure_blip", "v_rms"),
+                           pair_rows(), f"{case.title}: {SQUARE_RESOLUTION} particles along the box, t = 1")
 
 
 # Pairing: a 12^3 glass relaxed at nSmooth 150 with each kernel (damped, 100 steps).
@@ -458,14 +467,22 @@ def run_random_ic(case: Case, variant: Variant, ctx: Context) -> Outcome:
 # preset runs it, scored by its own metrics; the pair figure shows the variants side by side.
 
 def _scored_outcome(case: Case, variant: Variant, ctx: Context, ic, ic_seconds: float, others: tuple,
-                    rows=None, title: str = "") -> Outcome:
+                    rows=None, title: str = "", history: Callable | None = None) -> Outcome:
     """Run, score the final state, judge ``case.detector`` (a metric) against the threshold;
-    after the case's last variant, draw its variants side by side (``rows``: the problem's panels)."""
+    after the case's last variant, draw its variants side by side (``rows``: the problem's panels).
+
+    ``history(step, engine)``, if given, is taken after every base step; the list of what
+    it returned (None dropped) goes into the final score's ``profile["history"]``.
+    """
     folder = ctx.folder(case, variant)
-    run = run_variant(ic, folder, variant, ctx)
+    taken: list = []
+    observe = None if history is None else (lambda step, eng: taken.append(history(step, eng)))
+    run = run_variant(ic, folder, variant, ctx, observe=observe)
     if run.escaped:
         return runaway_outcome(run)
     result, figures = scored(run, folder, variant)
+    if history is not None:
+        result.profile["history"] = [h for h in taken if h is not None]
     value = result.metrics.get(case.detector)
     observed = "error" if value is None else ("fails" if abs(value) > case.threshold else "passes")
     also = {k: result.metrics.get(k) for k in others}
@@ -508,6 +525,28 @@ def run_noh_wall_heating(case: Case, variant: Variant, ctx: Context) -> Outcome:
     return _scored_outcome(case, variant, ctx, ic, ic_seconds,
                            ("centre_rho_dip", "plateau_rho_err", "shock_radius_err", "L1_rho_radial"),
                            pair_rows(), f"{case.title}: 2D, {NOH_RESOLUTION}^2 particles, t = 0.6")
+
+
+# McNally's KH band at its CI size, 96^2, to t = 1: the end of the linear phase.
+KH_RESOLUTION, KH_STEPS = 96, 100
+
+
+def run_kh_viscosity(case: Case, variant: Variant, ctx: Context) -> Outcome:
+    """The seeded mode against linear theory at t = 1 (score's amplitude_log_err), M(t) every 0.1."""
+    from ..problems.kh import exact as kh_exact
+    from ..problems.kh.figures import pair_rows
+
+    def amplitude(step, eng):
+        if step % 10:
+            return None
+        st = eng.state()
+        return st["time"], kh_exact.mode_amplitude(st["pos"], st["vel"][:, 1], st["mass"] / st["rho"])
+    ic, ic_seconds = ctx.ic(f"kh-{KH_RESOLUTION}-{KH_STEPS}", lambda: kh.make_kh(
+        2, KH_RESOLUTION, cache=ctx.cache, glass_options=kh_presets.GLASS, n_steps=KH_STEPS, out_interval=0,
+        preset="ci"))
+    return _scored_outcome(case, variant, ctx, ic, ic_seconds, ("mode_amplitude", "mode_amplitude_linear",
+                                                                 "mixing_gain"),
+                           pair_rows(), f"{case.title}: {KH_RESOLUTION}^2 particles, t = 1", history=amplitude)
 
 
 # pkdgrav3's own time steps (rung step up to twice the criterion, own-sound-speed Courant signal).
@@ -587,6 +626,19 @@ CASES = (
              Variant("conductivity", "passes", {"dSphConductivity": 1.0},
                      note="Price (2008) artificial conductivity: the start-up heat spreads out of the centre"),
          ), run_noh_wall_heating),
+    # KH 96^2 at t = 1, |ln(M / M_linear)|: 2.41 without the switch, 0.95 with it, 0.87 with
+    # the switch and conductivity (at 128^2 with the ladder's 2 steps: 0.62 and 0.81, the
+    # conductivity no help on the smooth band). Threshold 1.7, the middle of the two in ln M.
+    Case("kh-viscosity", "Constant viscosity on the Kelvin-Helmholtz shear against Balsara's switch",
+         "amplitude_log_err", 1.7, (
+             Variant("alpha-1-constant", "fails", {"bSphBalsara": False},
+                     note="dConstAlpha 1 everywhere: the viscosity damps the shear and the mode decays"),
+             Variant("balsara", "passes", {"bSphBalsara": True},
+                     note="Balsara's switch: the mode grows, at 0.6 of linear theory's rate at 96^2"),
+             Variant("balsara+conductivity", "passes", {"bSphBalsara": True, "dSphConductivity": 1.0},
+                     note="Price (2008) conductivity on top: on the smooth band (no contact jump to "
+                          "smooth) it changes the growth little"),
+         ), run_kh_viscosity),
 )
 CASE_NAMES = tuple(c.name for c in CASES)
 

@@ -9,13 +9,9 @@ from ...scoring.plots import info_panel, save_png, subset
 from .metrics import signed_distance
 
 
-def square_figure(score, path, info: dict, verdict: str | None = None) -> None:
-    """Particles coloured by density around the square's exact centre, the exact square (dashed) and the
-    measured boundary (red); P / P0 against the distance from the exact boundary; an info panel."""
-    prof = score.profile
-    fig = Figure(figsize=(15, 6))
-    grid = fig.add_gridspec(1, 3, width_ratios=[1.15, 1, 0.7], wspace=0.3)
-    ax = fig.add_subplot(grid[0, 0])
+def draw_map(fig, ax, prof) -> None:
+    """Particles coloured by density around the square's exact centre, the exact square (dashed)
+    and the measured boundary (red)."""
     pos, rho, a = prof["pos"], prof["rho"], prof["a"]
     order = np.argsort(rho)
     im = ax.scatter(pos[order, 0], pos[order, 1], c=rho[order], s=4.0 * 1024 / max(len(rho), 1) + 0.5,
@@ -36,15 +32,36 @@ def square_figure(score, path, info: dict, verdict: str | None = None) -> None:
     ax.set_ylabel("y − square centre at t [code length]")
     ax.legend(fontsize=7, loc="upper right")
 
-    pr = fig.add_subplot(grid[0, 1])
-    sd = signed_distance(pos, a)
+
+def draw_pressure(ax, prof) -> None:
+    """P / P0 against the distance from the exact square's boundary."""
+    sd = signed_distance(prof["pos"], prof["a"])
     keep = subset(len(sd))
-    pr.plot(sd[keep], prof["P"][keep] / prof["P0"], ".", ms=1.5, color="tab:blue", alpha=0.5, rasterized=True)
-    pr.axhline(1.0, color="k", lw=0.8, label="exact")
-    pr.axvline(0.0, color="0.5", ls=":", lw=0.8)
-    pr.set_xlabel("distance from the exact square's boundary [code length] (negative inside)")
-    pr.set_ylabel(r"pressure $P / P_0$ (uniform in the IC)")
-    pr.legend(fontsize=7)
+    ax.plot(sd[keep], prof["P"][keep] / prof["P0"], ".", ms=1.5, color="tab:blue", alpha=0.5, rasterized=True)
+    ax.axhline(1.0, color="k", lw=0.8, label="exact")
+    ax.axvline(0.0, color="0.5", ls=":", lw=0.8)
+    ax.set_xlabel("distance from the exact square's boundary [code length] (negative inside)")
+    ax.set_ylabel(r"pressure $P / P_0$ (uniform in the IC)")
+    ax.legend(fontsize=7)
+
+
+def square_figure(score, path, info: dict, verdict: str | None = None) -> None:
+    """The density map with the exact and the measured outline; P / P0 across the boundary; an info panel."""
+    prof = score.profile
+    fig = Figure(figsize=(15, 6))
+    grid = fig.add_gridspec(1, 3, width_ratios=[1.15, 1, 0.7], wspace=0.3)
+    draw_map(fig, fig.add_subplot(grid[0, 0]), prof)
+    draw_pressure(fig.add_subplot(grid[0, 1]), prof)
     info_panel(fig.add_subplot(grid[0, 2]), info, score.metrics, verdict)
     fig.suptitle(f"Square test: {info.get('snapshot', '')}  t = {score.time:.4g}")
     save_png(fig, path)
+
+
+def pair_rows() -> list:
+    """The stability suite's panels of a square variant: the density map with both outlines, P / P0."""
+    def plane(fig, ax, score):
+        draw_map(fig, ax, score.profile)
+
+    def pressure(fig, ax, score):
+        draw_pressure(ax, score.profile)
+    return [plane, pressure]
