@@ -11,7 +11,7 @@ particle order is the same isotropic one everywhere, every particle has the same
 neighbours' geometry, the volumes m_i / rho_i are the same 1/N^2 the mode integral
 weighs, and the mass is a Lagrangian colour (``mixing.colour``): the mixing measure reads
 which fluid a particle came from. The price is a mass ratio of 2 across the interface,
-at which density-entropy SPH's contact error is the failure under test.
+where density-entropy SPH's contact error (the square test's) then acts as well.
 
 u_i = P / ((gamma - 1) rho_i) with rho_i the glass's own SPH density of those masses
 (``uniform.flow_ic``), so every particle starts at P = 2.5; v = (v_x(y), 0.01 sin 4 pi x).
