@@ -28,7 +28,7 @@ def test_builtin_suites_load_with_bounds_on_every_case():
     smoke = suite.load_suite("smoke")
     kinds = {(c.ic or {}).get("test", "glass") for c in smoke.cases}
     dims = {c.name.split("-")[-1] for c in smoke.cases}
-    assert kinds == {"glass", "sod", "sedov", "square", "gresho", "noh"} and {"1d", "2d", "3d"} <= dims
+    assert kinds == {"glass", "sod", "sedov", "square", "gresho", "noh", "kh"} and {"1d", "2d", "3d"} <= dims
     assert all(c.bounds for c in smoke.cases)
 
 
