@@ -15,6 +15,8 @@ metric the tightest power law in the resolution variable above every healthy sna
 times 1.5 (the rule of :mod:`sphtest.scoring.bounds`). For KH also the growth rate
 fitted to ln M over 0.5 <= t <= 1 against linear theory's, and ``problem_ladders_kh.png``:
 the reference run's density maps and every rung's M(t) against linear theory.
+``--swift BINARY`` (a 2D SWIFT build): the scenes of ``SWIFT_RUNS`` run by SWIFT through its
+driver and scored by compare, beside sphtest's run of the same IC with the same kernel.
 """
 from __future__ import annotations
 
@@ -113,23 +115,28 @@ def run_one(name, test, preset, resolution, changes, work: Path, cache: Path, th
     return out
 
 
-# The KH CI scene for SWIFT: its binaries here are built with the cubic spline only, so the
-# comparison is on the same IC with the cubic spline at 20 neighbours, run by both codes.
+# Scenes SWIFT runs as well: (name, test, preset, resolution, kernel changes). Its binaries
+# here are built with the cubic spline only, so the Wendland C4 scenes (Gresho, KH) are run
+# on the same IC with the cubic spline at 20 neighbours by both codes; Noh is the cubic
+# spline already.
 CUBIC = {"iKernelType": 0, "nSmooth": 20.0}
+SWIFT_RUNS = (("kh-ci", "kh", "ci", 96, CUBIC), ("gresho-64", "gresho", "ladder", 64, CUBIC),
+              ("noh-2d-64", "noh", "ladder-2d", 64, {}), ("noh-2d-128", "noh", "ladder-2d", 128, {}))
 
 
-def swift_run(binary: str, work: Path, cache: Path, threads: int) -> list[dict]:
-    """The KH CI IC with CUBIC run by sphtest and by SWIFT (``sphtest run --code swift``), both scored
-    by ``sphtest compare``; cached as the other runs."""
+def swift_run(binary: str | None, name: str, test: str, preset: str, resolution: int, changes: dict, work: Path,
+              cache: Path, threads: int) -> list[dict]:
+    """The scene run by sphtest (with ``changes``) and by SWIFT (``sphtest run --code swift``), both
+    scored as compare scores them; cached as the other runs. Without a binary, what is cached."""
     import subprocess
 
-    out = [run_one("kh-ci-cubic", "kh", "ci", 96, CUBIC, work, cache, threads)]
-    done = work / "runs" / "kh-ci-swift.json"
-    if not done.is_file():
-        folder = work / "kh-ci-swift"
-        ic = presets.resolve("kh", "ci", resolution=96)[0].build(cache=cache)
+    out = [run_one(f"{name}-cubic", test, preset, resolution, changes, work, cache, threads)] if changes else []
+    done = work / "runs" / f"{name}-swift.json"
+    if not done.is_file() and binary:
+        folder = work / f"{name}-swift"
+        ic = presets.resolve(test, preset, resolution=resolution)[0].build(cache=cache)
         common.write_ic(folder / "ic", ic)
-        par = builtin.prepare(folder / "ic", folder / "run", {**CUBIC, "achOutName": "run"})
+        par = builtin.prepare(folder / "ic", folder / "run", {**changes, "achOutName": "run"})
         env = {**os.environ, "SPHTEST_SWIFT": binary}
         start = time.perf_counter()
         subprocess.run([sys.executable, "-m", "sphtest.cli", "run", par.name, "--code", "swift", "-q"],
@@ -140,13 +147,15 @@ def swift_run(binary: str, work: Path, cache: Path, threads: int) -> list[dict]:
                        cwd=par.parent, env=env, stdout=subprocess.DEVNULL)
         scored = json.loads((par.parent / "compare.json").read_text())
         records = [{"step": k, "time": r["time"], "metrics": r["metrics"], "resolution": r.get("resolution"),
-                    "unmeasurable": sorted(r.get("not_judged") or [])} for k, r in enumerate(scored)
-                   if r["time"] > 0]
-        write_text(done, json.dumps({"name": "kh-ci-swift", "test": "kh", "preset": "ci", "resolution": 96, "dim": 2,
-                                     "changes": {**CUBIC, "code": "swift " + Path(binary).name},
+                    "unmeasurable": sorted(n["metric"] for n in r.get("not_judged") or [])} for k, r in enumerate(scored)
+                   if r["time"] > 0 and r.get("metrics")]
+        write_text(done, json.dumps({"name": f"{name}-swift", "test": test, "preset": preset,
+                                     "resolution": resolution, "dim": ic.scene["dim"],
+                                     "changes": {**changes, "code": "swift " + Path(binary).name},
                                      "n_particles": ic.scene["n_particles"], "run_wall_seconds": wall,
                                      "run_cpu_seconds": None, "records": records}, indent=1, default=float))
-    out.append(json.loads(done.read_text()))
+    if done.is_file():
+        out.append(json.loads(done.read_text()))
     return out
 
 
@@ -261,9 +270,10 @@ def markdown(runs: list[dict], summary: dict) -> str:
     if variants:
         lines += ["## Stability variants", "", "| run | N | changes | metrics (last judged) |", "|---|---|---|---|"]
         shown = ("kinetic_energy_loss", "L1_vphi_binned", "centre_entropy_excess", "centre_rho_dip", "plateau_rho_err",
-                 "amplitude_log_err", "mixing_gain")
+                 "shock_radius_err", "amplitude_log_err", "mixing_gain")
         for r in variants + [r for r in runs if not r["changes"] and r["name"] in ("gresho-ci-64", "noh-ci-128",
-                                                                                    "kh-ci", "kh-128")]:
+                                                                                    "noh-2d-64", "noh-2d-128", "kh-ci",
+                                                                                    "kh-128")]:
             names = [k for k in r["records"][-1]["metrics"] if k in shown]
             cells = [f"{k} {_cell(last_value(r, k))}" for k in names]
             if r["test"] == "kh":
@@ -307,7 +317,7 @@ def main(argv=None) -> int:
     ap.add_argument("--cache", type=Path, default=None, help="glass cache (default $SPHTEST_CACHE or ~/.cache)")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--rescore", action="store_true", help="score the finished runs' snapshots again")
-    ap.add_argument("--swift", help="a 2D SWIFT binary (cubic spline): the KH CI scene run by it and by sphtest")
+    ap.add_argument("--swift", help="a 2D SWIFT binary (cubic spline): SWIFT_RUNS run by it and by sphtest")
     args = ap.parse_args(argv)
     groups = args.only or list(RUNS)
     runs = []
@@ -317,8 +327,10 @@ def main(argv=None) -> int:
             if group in groups or done.is_file():
                 print(f"{spec[0]} ...", file=sys.stderr, flush=True)
                 runs.append(run_one(*spec, args.work, args.cache, args.threads, args.rescore and done.is_file()))
-    if args.swift or (args.work / "runs" / "kh-ci-swift.json").is_file():
-        runs += swift_run(args.swift, args.work, args.cache, args.threads)
+    for spec in SWIFT_RUNS:
+        if args.swift or (args.work / "runs" / f"{spec[0]}-swift.json").is_file():
+            print(f"{spec[0]} on SWIFT ...", file=sys.stderr, flush=True)
+            runs += swift_run(args.swift, *spec, args.work, args.cache, args.threads)
     summary = summarise(runs)
     args.out.mkdir(parents=True, exist_ok=True)
     write_text(args.out / "problem_ladders.json", json.dumps({"summary": summary, "runs": runs}, indent=1,
