@@ -109,3 +109,17 @@ def test_the_stability_suite_refuses_another_code(tmp_path):
     assert out.returncode == 2
     assert "--code swift: the stability suite runs variants of sphtest's engine" in out.stderr
     assert out.stderr.count("\n") == 1
+
+
+def test_another_codes_run_shows_its_code_and_budget_not_step_records(tmp_path):
+    import time
+
+    from sphtest.workflows import suite
+
+    started = time.monotonic() - 390.4
+    argv = ["run", "sim.par", "--quiet", "--code", "pkdgrav3", "--budget", "589", "--stall", "300"]
+    assert suite._stage_text("run", tmp_path, started, argv) == "run on pkdgrav3, 390 s of its 589 s budget"
+    assert suite._stage_text("run", tmp_path, started, argv[:5]) == "run on pkdgrav3, 390 s"
+    (tmp_path / f"{suite.IC_PREFIX}.steps.jsonl").write_text("{}\n{}\n")  # the built-in engine's records
+    assert suite._stage_text("run", tmp_path, started, ["run", "sim.par"]) == "run 2 steps, 390 s"
+    assert suite._stage_text("run", tmp_path, started, ["run", "--code", "builtin"]) == "run 2 steps, 390 s"

@@ -521,13 +521,27 @@ def _steps_total(case_dir: Path) -> int | None:
     return value if isinstance(value, int) else None
 
 
-def _stage_text(name: str, case_dir: Path, started: float) -> str:
-    """What a running stage is doing, for a progress display: ``run 23/60 steps, 12 s``."""
+def _option(argv: list, flag: str):
+    """The value after ``flag`` in a stage's argv (None when absent)."""
+    argv = [str(a) for a in argv]
+    return argv[argv.index(flag) + 1] if flag in argv[:-1] else None
+
+
+def _stage_text(name: str, case_dir: Path, started: float, argv: list = ()) -> str:
+    """What a running stage is doing, for a progress display: ``run 23/60 steps, 12 s``.
+
+    Another code's run writes no step records: ``run on pkdgrav3, 390 s of its 589 s budget``.
+    """
+    elapsed = f"{time.monotonic() - started:.0f} s"
+    code = _option(argv, "--code") if name == "run" else None
+    if code and not codes.is_builtin(code):
+        budget = _option(argv, "--budget")
+        return f"run on {code}, {elapsed}" + (f" of its {float(budget):.0f} s budget" if budget else "")
     text = name
     if name == "run":
         total = _steps_total(case_dir)
         text += f" {_steps_done(case_dir)}{f'/{total}' if total else ''} steps"
-    return f"{text}, {time.monotonic() - started:.0f} s"
+    return f"{text}, {elapsed}"
 
 
 class StageFailed(Exception):
@@ -583,7 +597,7 @@ class CaseRun:
         """Run one verb; a failed one (exit not in ``ok_codes``) ends the case with its error, if ``check``."""
         if self.watch is not None:
             started = time.monotonic()
-            self.watch.running(self.case.name, lambda: _stage_text(name, self.dir, started))
+            self.watch.running(self.case.name, lambda: _stage_text(name, self.dir, started, argv))
         res = run_stage(name, argv, cwd or self.dir, log_dir or self.logs,
                         timeout=self.case.timeout or self.options.timeout, threads=self.threads)
         self.stages[name] = res
