@@ -33,6 +33,7 @@ pybind11_add_module(_engine
   cpp/timestep.cpp
   cpp/simulation.cpp
   cpp/bindings.cpp)
+target_include_directories(_engine PRIVATE cpp)
 target_link_libraries(_engine PRIVATE Eigen3::Eigen)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(_engine PRIVATE OpenMP::OpenMP_CXX)

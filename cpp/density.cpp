@@ -184,9 +184,9 @@ struct Solver {
         const bool in = r2[c] < H2;  // the membership test of every list: r^2 < H^2
         const double q = in ? r[c] * iH : 1.0;
         double w, dw;
-        kernel_w_dw_select<KT>(q, w, dw);  // zero at q >= 1
+        kernel_w_dw<KT>(q, w, dw);  // zero at q >= 1
         swl[l] += w;
-        sdl[l] += dim * w + q * dw;
+        sdl[l] += kernel_dH_term(dim, q, w, dw);
         cl[l] += in;
         ws[c] = w;
         dws[c] = dw;
@@ -303,7 +303,7 @@ struct Solver {
           const double m = mass[j], w = s.w[c], dw = s.dw[c], r = s.r[c];
           const bool in = s.r2[c] < H2;
           l_rho[l] += m * w;
-          l_drho[l] += m * (dim * w + (in ? r * iH : 1.0) * dw);
+          l_drho[l] += m * kernel_dH_term(dim, in ? r * iH : 1.0, w, dw);
           // m grad_i W / (C / H^(d+1)) = g * d; nothing from i itself (r = 0).
           const double g = (in && r > 0) ? m * dw / r : 0.0;
           const double dvx = vp[3 * j] - vi[0], dvy = vp[3 * j + 1] - vi[1], dvz = vp[3 * j + 2] - vi[2];
@@ -555,12 +555,7 @@ DensityResult compute_density(Particles& p, NeighbourLists& nb, const CellList& 
   // The minimum image is exact only for supports shorter than half the box.
   const double H_cap = std::min(cfg.ball_size_limit, half_min_box(cfg) * (1.0 - 1e-12));
   const Solver solver{p, nb, cells, K, cfg, eos, H_cap, (int64_t)p.density_list.size() == p.size(), drift};
-  switch (K.type) {  // the kernel type a constant in each loop
-    case CUBIC_SPLINE: return solver.run<CUBIC_SPLINE>();
-    case WENDLAND_C2: return solver.run<WENDLAND_C2>();
-    case WENDLAND_C4: return solver.run<WENDLAND_C4>();
-    default: return solver.run<WENDLAND_C6>();
-  }
+  return with_kernel_type(K.type, [&](auto kt) { return solver.run<decltype(kt)::value>(); });
 }
 
 }  // namespace sph

@@ -77,11 +77,11 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
       PairLanes lanes(max_signal);
       for (size_t c = 0; c < nbrs.size(); c += 8)
         interact8<KT>(a, &rec[0].x[0], nbrs.data() + c, p.rung.data(), cfg.box, s, lanes);
-      ax = sum8(lanes.ax);
-      ay = sum8(lanes.ay);
-      az = sum8(lanes.az);
-      du = sum8(lanes.du);
-      max_signal = max8(lanes.signal);
+      ax = sum8(V8d(lanes.ax));
+      ay = sum8(V8d(lanes.ay));
+      az = sum8(V8d(lanes.az));
+      du = sum8(V8d(lanes.du));
+      max_signal = max8(V8d(lanes.signal));
       nb_rung = max8(lanes.rung);
 #else
       LanePairSums lanes(max_signal);
@@ -372,18 +372,10 @@ ForceResult compute_forces(Particles& p, NeighbourLists& nb, const CellList& cel
   // in an engine restored from a checkpoint).
   for (const auto& u : nb.unmarked)
     for (uint32_t j : u) rec[j] = record_of(p, K, j);
-  if (symmetric) switch (K.type) {
-      case CUBIC_SPLINE: return force_loop_symmetric<CUBIC_SPLINE>(p, nb, cells, cfg, eos, scratch);
-      case WENDLAND_C2: return force_loop_symmetric<WENDLAND_C2>(p, nb, cells, cfg, eos, scratch);
-      case WENDLAND_C4: return force_loop_symmetric<WENDLAND_C4>(p, nb, cells, cfg, eos, scratch);
-      default: return force_loop_symmetric<WENDLAND_C6>(p, nb, cells, cfg, eos, scratch);
-    }
-  switch (K.type) {  // the kernel type a constant in the pair loop
-    case CUBIC_SPLINE: return force_loop<CUBIC_SPLINE>(p, nb, cfg, eos, scratch);
-    case WENDLAND_C2: return force_loop<WENDLAND_C2>(p, nb, cfg, eos, scratch);
-    case WENDLAND_C4: return force_loop<WENDLAND_C4>(p, nb, cfg, eos, scratch);
-    default: return force_loop<WENDLAND_C6>(p, nb, cfg, eos, scratch);
-  }
+  return with_kernel_type(K.type, [&](auto kt) {
+    constexpr int KT = decltype(kt)::value;
+    return symmetric ? force_loop_symmetric<KT>(p, nb, cells, cfg, eos, scratch) : force_loop<KT>(p, nb, cfg, eos, scratch);
+  });
 }
 
 }  // namespace sph

@@ -11,6 +11,7 @@
 #include <cstdint>
 
 #include "kernels.hpp"
+#include "simd/avx512.hpp"
 #include "sph_iact.hpp"
 
 // GCC 12 warns inside its own intrinsics (the unset operand of _mm512_undefined_pd).
@@ -19,55 +20,6 @@
 #pragma GCC diagnostic ignored "-Wuninitialized"
 
 namespace sph {
-
-// dw/dq of kernel KT at q (zero at q >= 1), the products in kernel_dw's order.
-template <int KT>
-inline __m512d kernel_dw8(__m512d q) {
-  const __m512d one = _mm512_set1_pd(1.0);
-  const __m512d s = _mm512_sub_pd(one, q);
-  __m512d dw;
-  if constexpr (KT == CUBIC_SPLINE) {
-    const __m512d inner = _mm512_mul_pd(_mm512_mul_pd(_mm512_set1_pd(6.0), q),
-                                        _mm512_sub_pd(_mm512_mul_pd(_mm512_set1_pd(3.0), q), _mm512_set1_pd(2.0)));
-    const __m512d outer = _mm512_mul_pd(_mm512_mul_pd(_mm512_set1_pd(-6.0), s), s);
-    dw = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(q, _mm512_set1_pd(0.5), _CMP_LT_OQ), outer, inner);
-  } else if constexpr (KT == WENDLAND_C2) {
-    dw = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(_mm512_set1_pd(-20.0), q), s), s), s);
-  } else if constexpr (KT == WENDLAND_C4) {
-    const __m512d s2 = _mm512_mul_pd(s, s);
-    const __m512d s5 = _mm512_mul_pd(_mm512_mul_pd(s2, s2), s);
-    const __m512d p = _mm512_add_pd(one, _mm512_mul_pd(_mm512_set1_pd(5.0), q));
-    dw = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(_mm512_set1_pd(-56.0 / 3.0), q), p), s5);
-  } else {
-    const __m512d s2 = _mm512_mul_pd(s, s);
-    const __m512d s7 = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(s2, s2), s2), s);
-    const __m512d p = _mm512_add_pd(_mm512_add_pd(one, _mm512_mul_pd(_mm512_set1_pd(7.0), q)),
-                                    _mm512_mul_pd(_mm512_mul_pd(_mm512_set1_pd(16.0), q), q));
-    dw = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(_mm512_set1_pd(-22.0), q), s7), p);
-  }
-  return _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(q, one, _CMP_LT_OQ), dw);
-}
-
-// Lane sums and maxima in a fixed order (lane 0 first), the same on every run.
-inline double sum8(__m512d v) {
-  alignas(64) double l[8];
-  _mm512_store_pd(l, v);
-  return ((l[0] + l[1]) + (l[2] + l[3])) + ((l[4] + l[5]) + (l[6] + l[7]));
-}
-inline double max8(__m512d v) {
-  alignas(64) double l[8];
-  _mm512_store_pd(l, v);
-  double m = l[0];
-  for (int k = 1; k < 8; ++k) m = std::max(m, l[k]);
-  return m;
-}
-inline int max8(__m256i v) {
-  alignas(32) int32_t l[8];
-  _mm256_store_si256((__m256i*)l, v);
-  int m = l[0];
-  for (int k = 1; k < 8; ++k) m = std::max(m, (int)l[k]);
-  return m;
-}
 
 // Running sums of one particle's force loop, one lane per neighbour slot.
 struct PairLanes {
@@ -113,10 +65,10 @@ inline void interact8(const ForceRecord& a, const double* base, const uint32_t* 
   const __m512d ir = _mm512_div_pd(one, r);
   // Kernel gradients of both supports.
   const __m512d aH = _mm512_set1_pd(a.H);
-  const __m512d dwi = kernel_dw8<KT>(_mm512_mul_pd(r, _mm512_set1_pd(a.iH)));
+  const __m512d dwi = kernel_dw<KT>(V8d(_mm512_mul_pd(r, _mm512_set1_pd(a.iH)))).v;
   const __m512d gi = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(r, aH, _CMP_LT_OQ),
                                          _mm512_mul_pd(_mm512_mul_pd(_mm512_set1_pd(a.gradC), dwi), ir));
-  const __m512d dwj = kernel_dw8<KT>(_mm512_mul_pd(r, biH));
+  const __m512d dwj = kernel_dw<KT>(V8d(_mm512_mul_pd(r, biH))).v;
   const __m512d gj = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(r, bH, _CMP_LT_OQ), _mm512_mul_pd(_mm512_mul_pd(bgradC, dwj), ir));
   const __m512d gbar = _mm512_mul_pd(half, _mm512_add_pd(gi, gj));
   const __m512d vdotr = _mm512_add_pd(

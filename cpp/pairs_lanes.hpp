@@ -28,14 +28,10 @@ struct LanePairSums {
   explicit LanePairSums(double self_signal) {
     for (int l = 0; l < N; ++l) signal[l] = self_signal;
   }
-  // Lane sums and maxima in sum8's fixed order (lane 0 first).
-  static double sum(const double* v) { return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7])); }
+  // Lane sums and maxima in a fixed order (simd/lanes.hpp).
+  static double sum(const double* v) { return sum8(v); }
   template <typename T>
-  static T max(const T* v) {
-    T m = v[0];
-    for (int l = 1; l < N; ++l) m = std::max(m, v[l]);
-    return m;
-  }
+  static T max(const T* v) { return max8(v); }
 };
 
 // Settings that change the pair equations, as template flags: with them fixed
@@ -129,9 +125,9 @@ void pair_sums_lanes(const ForceRecord& a, const ForceRecord* rec, const uint32_
         const double r = pair ? r0 : 1.0;  // finite where no pair, then dropped
         const double ir = 1.0 / r;
         // Kernel gradients of both supports.
-        const double dwi = kernel_dw_select<KT>(r * iHi);
+        const double dwi = kernel_dw<KT>(r * iHi);
         const double gi = r < Hi ? gradCi * dwi * ir : 0.0;
-        const double dwj = kernel_dw_select<KT>(r * f[IH][c]);
+        const double dwj = kernel_dw<KT>(r * f[IH][c]);
         const double gj = r < f[H][c] ? f[GRADC][c] * dwj * ir : 0.0;
         const double gbar = 0.5 * (gi + gj);
         const double vdotr = (vxi - f[VX][c]) * dx + (vyi - f[VY][c]) * dy + (vzi - f[VZ][c]) * dz;

@@ -44,8 +44,8 @@ inline PairResult interact(const ForceRecord& a, const ForceRecord& b, const dou
                            const PairSettings& s) {
   // Kernel gradients of both supports; grad W = (dW/dr / r) d.
   const double ir = 1.0 / r;
-  const double gi = r < a.H ? a.gradC * kernel_dw(KT, r * a.iH) * ir : 0.0;
-  const double gj = r < b.H ? b.gradC * kernel_dw(KT, r * b.iH) * ir : 0.0;
+  const double gi = r < a.H ? a.gradC * kernel_dw<KT>(r * a.iH) * ir : 0.0;
+  const double gj = r < b.H ? b.gradC * kernel_dw<KT>(r * b.iH) * ir : 0.0;
   const double gbar = 0.5 * (gi + gj);
   const double vdotr = (a.v[0] - b.v[0]) * d[0] + (a.v[1] - b.v[1]) * d[1] + (a.v[2] - b.v[2]) * d[2];
   // Monaghan viscosity with pkdgrav3's h-bar = (fBall_i + fBall_j) / 4 and eps = 0.01.
