@@ -48,7 +48,7 @@ RUNS = {
     "noh-2d": [("noh-ci", "noh", "ci", 64, {})] + [
         (f"noh-2d-{n}", "noh", "ladder-2d", n, {}) for n in (32, 64, 128, 256)],
     "noh-3d": [("noh-ci-3d", "noh", "ci-3d", 32, {})] + [
-        (f"noh-3d-{n}", "noh", "ladder-3d", n, {}) for n in (24, 32, 48, 64)],
+        (f"noh-3d-{n}", "noh", "ladder-3d", n, {}) for n in (24, 32, 48)],
     "kh": [("kh-ci", "kh", "ci", 96, {})] + [(f"kh-{n}", "kh", "ladder", n, {}) for n in (32, 96, 128, 192, 256)],
     "variants": [
         *[(f"gresho-ci-{n}-alpha1", "gresho", "ci", n, {"bSphBalsara": False}) for n in (32, 64)],

@@ -2,8 +2,11 @@
 
 Measured with ``benchmarks/problem_ladders.py`` (results in benchmarks/results/
 problem_ladders.md), one thread, every snapshot (t = 0.1 ... 0.6) of the presets' default
-runs: noh-2d: ci 64 and ladder-2d 32, 64, 128, 256 (r_s 1.8-80 h). The 3D scenes have no
-bounds yet (their ladder was not run to the end), so compare reports them unbounded. The rule of :mod:`sphtest.scoring.bounds` (the tightest power law in
+runs: noh-2d: ci 64 and ladder-2d 32, 64, 128, 256 (r_s 1.8-80 h); noh-3d: ci-3d 32 and
+ladder-3d 24, 32, 48 (r_s 3.8-17 h; 64^3 not run). In 3D only the shock radius, L1 and the
+energy are bounded: a plateau clear of the centre and the front exists only in the 48^3
+run's last two snapshots (plateau -34 %, centre dip 0.64, entropy excess 6.4 at t = 0.6),
+too few to calibrate on, so compare reports those metrics unbounded there. The rule of :mod:`sphtest.scoring.bounds` (the tightest power law in
 the shock radius in post-shock smoothing lengths above every measurable value, times 1.5);
 the comments give the largest |value| measured.
 
@@ -25,5 +28,10 @@ BOUNDS: dict[str, dict] = {
         "centre_rho_dip": Scaled(0.76, "shock", -0.05, (15.6, 80)),      # max 0.532
         "centre_entropy_excess": Scaled(4.7, "shock", -0.1, (15.6, 80)), # max 3.48
         "energy_err": 0.001, "pairing_fraction": 0.01, "bad_particles": 0,   # max 0.00031, 0, 0
+    },
+    "noh-3d": {
+        "shock_radius_err": Scaled(0.95, "shock", 0.8, (3.8, 17)),       # max 0.564 (32^3 at t = 0.3)
+        "L1_rho_radial": Scaled(0.73, "shock", 0.3, (3.8, 17)),          # max 0.465
+        "energy_err": 0.001, "pairing_fraction": 0.01, "bad_particles": 0,   # max 0.00025, 0, 0
     },
 }
