@@ -92,3 +92,22 @@ def test_pysph_runs_the_1d_sod_tube(tmp_path):
     assert record["status"] == "ok" and [s["step"] for s in record["snapshots"]] == [30]
     cmp = _cli(["compare", "sod.00030", "--ic", "sod.json", "--json", "-", "--quiet"], tmp_path)
     assert json.loads(cmp.stdout)[0]["metrics"]["L1_rho"] < 0.02
+
+
+def test_swift_runs_the_stability_contact_blip_and_its_max_rung_guard_is_a_crash(tmp_path):
+    pytest.importorskip("h5py")
+    found = [b for b in _binaries("swift") if b.build["dimension"] == 1 and b.build["adiabatic_index"] == "7/5"]
+    if not found:
+        pytest.skip("no SWIFT binary configured --with-hydro-dimension=1 --with-adiabatic-index=7/5")
+    out = _cli(["suite", "stability", "--code", "swift", "--code-path", found[0].path, "--threads", "1", "-q",
+                "--case", "contact-blip", "--case", "max-rung"], tmp_path, timeout=1800)
+    records = {(r["case"], r["variant"]): r for r in json.loads(
+        (tmp_path / "sphtest-results" / "stability-swift" / "stability.json").read_text())}
+    blip = records[("contact-blip", "no-conductivity")]
+    assert blip["observed"] in ("fails", "passes") and 0 < blip["value"] < 1, out.stdout + out.stderr
+    assert blip["code"]["name"] == "swift" and blip["code"]["build"]["dimension"] == 1
+    # A base step of 0.1 with the rungs capped at 1: SWIFT refuses the step below its dt_min.
+    capped = records[("max-rung", "iMaxRung-1")]
+    assert capped["observed"] == "crash" and any("dt_min" in line for line in capped["last_lines"])
+    assert records[("max-rung", "rungs-free")]["observed"] == "passes"
+    assert out.returncode == 1                               # the crash fails the suite

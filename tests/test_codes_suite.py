@@ -103,14 +103,6 @@ def test_budget_from_the_builtin_run_of_the_same_case(tmp_path):
     assert suite_codes.budget(Options, "sod-3d") == 42.0
 
 
-def test_the_stability_suite_refuses_another_code(tmp_path):
-    out = subprocess.run([sys.executable, "-m", "sphtest.cli", "suite", "stability", "--code", "swift"], cwd=tmp_path,
-                         capture_output=True, text=True, env=sphtest_env(), timeout=300)
-    assert out.returncode == 2
-    assert "--code swift: the stability suite runs variants of sphtest's engine" in out.stderr
-    assert out.stderr.count("\n") == 1
-
-
 def test_another_codes_run_shows_its_code_and_budget_not_step_records(tmp_path):
     import time
 

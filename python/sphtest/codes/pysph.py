@@ -104,6 +104,7 @@ class PySPH(base.Driver):
                              [run.time_of(s) for s in run.output_steps()])]
         for name, note in (("dEta", "no acceleration criterion; one global time step"),
                            ("bSphRungLimiter", "one global time step: no rungs"),
+                           ("iMaxRung", "one global time step: no rungs to cap"),
                            ("bGasIsentropic", "GasDScheme evolves the internal energy e"),
                            ("dSphDensityTol", "the mpm iteration's own tolerance (1e-3 on h)")):
             rows.append(base.Setting(name, v.get(name), None, note=note))

@@ -91,6 +91,9 @@ def command(name, out_dir, cases, maxes, engine, code, code_paths, budget, stall
     `crash` (both fail the case, with the code's last lines; neither stops the suite).
     Results go to sphtest-results/<suite>-<code>; results.csv carries the code, its
     version and build options, and the cost by the code's own logs.
+    On the stability suite a variant is `not applicable` when the code has no
+    equivalent of a setting telling it from the case's other variants (the reason
+    names it), and a case is judged only where a variant of each verdict ran.
 
     `sphtest suite smoke` takes about 3 minutes on 2 cores from an empty cache and
     needs nothing prepared.

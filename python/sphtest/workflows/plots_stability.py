@@ -14,7 +14,7 @@ from matplotlib.patches import Rectangle
 
 from ..scoring.plots import save_png
 
-_OK, _NOT_OK, _ERROR = "#cfeccf", "#f6c6c6", "#fde9b0"
+_OK, _NOT_OK, _ERROR, _UNJUDGED = "#cfeccf", "#f6c6c6", "#fde9b0", "#e4e4e4"
 
 
 def _num(value) -> str:
@@ -41,7 +41,8 @@ def matrix_figure(records: list[dict], path) -> None:
         mine = [r for r in records if r["case"] == case]
         ax.text(0.05, y + 0.45, f"{case}\n({mine[0]['detector']})", fontsize=8, va="center")
         for col, r in enumerate(mine):
-            colour = _ERROR if r["observed"] == "error" else (_OK if r["ok"] else _NOT_OK)
+            colour = (_ERROR if r["observed"] == "error" else _UNJUDGED if r["ok"] is None
+                      else _OK if r["ok"] else _NOT_OK)
             ax.add_patch(Rectangle((1.25 + col, y), 0.96, 0.9, facecolor=colour, edgecolor="#888", lw=0.6))
             text = (f"{r['variant']}\n{r['expected']} -> {r['observed']}\n"
                     f"{_num(r['value'])} / {_num(r['threshold'])}   {r['seconds']:.1f} s")

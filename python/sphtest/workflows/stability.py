@@ -37,7 +37,8 @@ back with ``params.load`` and turned into engine settings by
 ``runner.settings_from``; particles come from ``runner.load_initial_conditions``;
 the final state is scored by ``score.score_snapshot`` against the IC's sidecar.
 Each variant's folder can be rerun with ``sphtest run`` and compared with
-``sphtest compare``.
+``sphtest compare``. With ``--code NAME`` the variants run on another code instead
+(:mod:`sphtest.workflows.stability_codes`).
 """
 from __future__ import annotations
 
@@ -61,8 +62,10 @@ from ..engine import Engine
 from ..errors import EngineFault, UserError
 from ..io.atomic import write_text
 from ..io.jsonsafe import plain
+from . import stability_codes, suite_codes
+from .suite_codes import NOT_APPLICABLE
 from .report_html import format_cell
-from .stability_report import plain_table, write_reports
+from .stability_report import ok_text, plain_table, write_reports
 from ..problems import common
 from ..problems.gresho import ic as gresho, presets as gresho_presets
 from ..problems.noh import ic as noh, presets as noh_presets
@@ -127,6 +130,10 @@ class Context:
     threads: int = 0
     quiet: bool = False
     watch: object = None               # a sphtest.progress.Progress over the variants, if any
+    code: object = None                # the suite's ChainOptions when the variants run on another code
+    case: Case | None = None           # the case being run (whose variants another code's plans compare)
+    code_record: dict | None = None    # the last variant's run record on another code
+    _applicable: dict = field(default_factory=dict)
     _ics: dict = field(default_factory=dict)
     # {case: [(variant, Score, observed, detector text)]}: the scored variants a pair figure draws.
     scored: dict = field(default_factory=dict)
@@ -166,6 +173,7 @@ class Run:
     escaped: int = 0
     escaped_step: int | None = None
     steps_done: int = 0
+    snapshot: object = None            # another code's last snapshot (no engine then)
 
 
 def write_variant(ic: common.IC, folder: Path, variant: Variant, extra_lines: str = "") -> Path:
@@ -200,6 +208,8 @@ def run_variant(ic: common.IC, folder: Path, variant: Variant, ctx: Context, *, 
     a run that has lost particles across the box is not continued (its next steps
     only cost time).
     """
+    if ctx.code is not None:
+        return run_on_code(ic, folder, variant, ctx)
     settings = load_settings(write_variant(ic, folder, variant), ctx.threads)
     snap, pos, vel, mass, u = runner.load_initial_conditions(settings.infile, settings)
     scene = scenes.load_scene(folder / "ic.json")
@@ -227,9 +237,48 @@ def run_variant(ic: common.IC, folder: Path, variant: Variant, ctx: Context, *, 
     return run
 
 
+def on_code(variant: Variant) -> Variant:
+    """The variant as another code runs it: a snapshot every base step, for the escape detector."""
+    return Variant(variant.name, variant.expected, {**variant.changes, "iOutInterval": 1}, variant.scene,
+                   variant.note)
+
+
+def run_on_code(ic: common.IC, folder: Path, variant: Variant, ctx: Context) -> Run:
+    """The variant on ``ctx.code`` (``sphtest run --code``): escapes counted between its snapshots.
+
+    Raises VariantNotApplicable when the code has no equivalent of a setting telling the
+    variant from the case's others (or cannot run the scene), RunStopped on a hang or crash.
+    """
+    sc = stability_codes
+    case = ctx.case
+    key = (case.name, variant.scene)
+    if key not in ctx._applicable:
+        same = [v for v in case.variants if v.scene == variant.scene]
+        pars = {v.name: write_variant(ic, ctx.folder(case, v), on_code(v)) for v in same}
+        ctx._applicable[key] = sc.applicability(case, pars, ctx.code)
+    reason = ctx._applicable[key].get(variant.name)
+    if reason:
+        raise sc.VariantNotApplicable(reason)
+    par = write_variant(ic, folder, on_code(variant))
+    settings = load_settings(par, ctx.threads)
+    scene = scenes.load_scene(folder / "ic.json")
+    _, snaps = sc.run_on_code(par, scene, ctx, case.name)
+    run = Run(None, settings, scene, [], math.nan)
+    dim = int(scene["dim"])
+    before = ic.snapshot.gas_pos()[:, :dim]
+    for step, snap in snaps:
+        after = snap.gas_pos()[:, :dim]
+        esc = detectors.escaped_particles(before, after, settings.engine.box)
+        if not esc.passed:
+            run.escaped, run.escaped_step = int(esc.value), step
+            break
+        before, run.snapshot, run.steps_done = after, snap, step
+    return run
+
+
 def final_snapshot(run: Run, folder: Path, variant: Variant) -> tuple:
     """Write the last state as ``<variant>.<step>`` and return (snapshot, scene with elapsed)."""
-    snap = runner.snapshot_of(run.engine, run.settings)
+    snap = runner.snapshot_of(run.engine, run.settings) if run.engine is not None else run.snapshot
     path = folder / f"{variant.name}.{run.steps_done:05d}"
     tipsy.write(path, snap)
     return snap, scenes.scene_for_snapshot(snap, run.scene, path)
@@ -378,7 +427,7 @@ def run_max_rung(case: Case, variant: Variant, ctx: Context) -> Outcome:
         1, resolution, n_steps=n_steps, dDelta=delta, out_interval=0))
     folder = ctx.folder(case, variant)
     run = run_variant(ic, folder, variant, ctx)
-    extra = {"ic_seconds": ic_seconds, "substeps": sum(r.substeps for r in run.records)}
+    extra = {"ic_seconds": ic_seconds, "substeps": sum(r.substeps for r in run.records) if run.engine else None}
     figures = []
     if not run.escaped:
         result, figures = scored(run, folder, variant)
@@ -653,9 +702,40 @@ def get_case(name: str) -> Case:
 
 # ----------------------------------------------------------------------------- judging
 
+def _on_code(case: Case, variant: Variant, ctx: Context) -> tuple[Outcome, dict]:
+    """The variant on another code: its outcome, or ``not applicable`` / ``hang`` / ``crash`` with the reason."""
+    sc = stability_codes
+    extra = {}
+    try:
+        if case.name in sc.NOT_RUNS:
+            raise sc.VariantNotApplicable(sc.NOT_RUNS[case.name])
+        out = case.run(case, variant, ctx)
+    except sc.VariantNotApplicable as why:
+        out, extra = Outcome(NOT_APPLICABLE, None), {"reason": str(why)}
+    except sc.RunStopped as stop:
+        out, extra = Outcome(stop.status, None), {"reason": stop.reason, "last_lines": stop.last_lines}
+    extra["code"] = suite_codes.code_columns(ctx.code_record, ctx.code.code, external=True)
+    ctx.code_record = None
+    return out, extra
+
+
+def judge_on_code(records: list[dict]) -> None:
+    """A case's verdict on another code needs a variant of each expectation to have run: where one
+    did not, the variants that ran are not judged (``ok`` None), with the reason."""
+    ran = {r["expected"] for r in records if r["observed"] in EXPECTED}
+    missing = [e for e in EXPECTED if e not in ran]
+    if not missing:
+        return
+    for r in records:
+        if r["observed"] in EXPECTED:
+            r["ok"] = None
+            r["reason"] = f"not judged: no variant expected to {'fail' if missing[0] == 'fails' else 'pass'} ran"
+
+
 def run_case(case: Case, ctx: Context, variants=None) -> list[dict]:
     """Run every variant of ``case`` (or those named in ``variants``); one record each."""
     records = []
+    ctx.case = case
     for variant in case.variants:
         if variants is not None and variant.name not in variants:
             continue
@@ -663,10 +743,15 @@ def run_case(case: Case, ctx: Context, variants=None) -> list[dict]:
         key = f"{case.name}/{variant.name}"
         if ctx.watch is not None:
             ctx.watch.running(key, lambda: f"{time.perf_counter() - start:.0f} s")
+        extra = {}
         try:
-            out = case.run(case, variant, ctx)
+            if ctx.code is not None:
+                out, extra = _on_code(case, variant, ctx)
+            else:
+                out = case.run(case, variant, ctx)
         except UserError as err:
             out = Outcome("error", None, {}, {"error": str(err)})
+            extra = {**extra, "reason": str(err)} if ctx.code is not None else extra
         finally:
             if ctx.watch is not None:
                 ctx.watch.done(key)
@@ -675,13 +760,17 @@ def run_case(case: Case, ctx: Context, variants=None) -> list[dict]:
                   "observed": out.observed, "detector": case.detector, "value": out.value,
                   "threshold": case.threshold, "ok": out.observed == variant.expected, "seconds": seconds,
                   "changes": variant.changes, "note": variant.note, "also": out.also, "details": out.details,
-                  "figures": [str(Path(p).relative_to(ctx.out_dir)) for p in out.figures]}
+                  "figures": [str(Path(p).relative_to(ctx.out_dir)) for p in out.figures], **extra}
+        if out.observed == NOT_APPLICABLE:
+            record["ok"] = None
         records.append(plain(record))
         ctx.say(f"{case.name:18s} {variant.name:18s} expected {variant.expected:6s} observed {out.observed:6s} "
                 f"{case.detector} = {format_cell(out.value)} (threshold {format_cell(case.threshold)})  "
-                f"{'ok' if record['ok'] else 'NOT OK'}  {seconds:.1f} s")
+                f"{ok_text(record)}  {seconds:.1f} s" + (f"  {record['reason']}" if record.get("reason") else ""))
         if ctx.watch is not None:
             ctx.watch.update(1)
+    if ctx.code is not None:
+        judge_on_code(records)
     return records
 
 
@@ -710,16 +799,17 @@ def run_suite(suite, cases: list[Case], out_dir: Path, options, watch=None) -> d
     ``watch`` (a ``sphtest.progress.Progress``) counts the variants and shows the running one.
     """
     if options.engine or options.max_bounds:
-        raise UserError(f"suite {suite.name}: --engine/--max: the stability suite runs the built-in engine step "
-                        "by step and judges by its detectors; expected neither")
+        raise UserError(f"suite {suite.name}: --engine/--max: the stability suite runs each variant and judges "
+                        "by its detectors; expected neither (--code NAME runs the variants on another code)")
     start = time.perf_counter()
     # One case at a time in this process: a ceiling of threads is the cores, the engines' own count (0).
     threads = 0 if options.threads_ceiling else options.threads
     if watch is not None:
         watch.start(sum(len(c.variants) for c in cases))
-    ctx = Context(out_dir, cache=options.cache, threads=threads, quiet=options.quiet, watch=watch)
+    ctx = Context(out_dir, cache=options.cache, threads=threads, quiet=options.quiet, watch=watch,
+                  code=stability_codes.code_options(options) if suite_codes.is_external(options) else None)
     records = [rec for case in cases for rec in run_case(case, ctx)]
     write_reports(records, cases, out_dir)
     return {"suite": suite.name, "kind": "stability", "description": suite.description, "path": suite.path,
-            "verdict": "pass" if all(r["ok"] for r in records) else "fail",
+            "code": options.code, "verdict": "pass" if all(r["ok"] is not False for r in records) else "fail",
             "wall_seconds": time.perf_counter() - start, "cases": records, "table": plain_table(records)}

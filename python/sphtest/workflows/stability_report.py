@@ -13,13 +13,15 @@ from .report_html import format_cell
 RECORD_KEYS = ("case", "variant", "expected", "observed", "detector", "value", "threshold", "ok", "seconds")
 
 
-def _also_text(also: dict) -> str:
-    return ", ".join(f"{k}={format_cell(v)}" for k, v in also.items() if k != "ic_seconds" and v is not None)
+def _also_text(also: dict, reason: str = "") -> str:
+    """The side measurements; first, why a variant did not run or was not judged (on another code)."""
+    text = ", ".join(f"{k}={format_cell(v)}" for k, v in also.items() if k != "ic_seconds" and v is not None)
+    return "; ".join(t for t in (reason, text) if t)
 
 
 def table_rows(records: list[dict]) -> list[dict]:
     """The matrix as flat rows: the record keys plus the side measurements as one text column."""
-    return [{**{k: r[k] for k in RECORD_KEYS}, "also": _also_text(r.get("also", {}))} for r in records]
+    return [{**{k: r[k] for k in RECORD_KEYS}, "also": _also_text(r.get("also", {}), r.get("reason", ""))} for r in records]
 
 
 def markdown(records: list[dict]) -> str:
@@ -42,10 +44,17 @@ def csv_text(records: list[dict]) -> str:
     return buf.getvalue()
 
 
+def ok_text(record: dict) -> str:
+    """ok / NOT OK; n/a (the variant is not applicable on the code) or not judged (its pair did not run)."""
+    if record["ok"] is None:
+        return "n/a" if record["observed"] == "not applicable" else "not judged"
+    return "ok" if record["ok"] else "NOT OK"
+
+
 def plain_table(records: list[dict]) -> str:
     """The matrix for a terminal."""
     rows = [[r["case"], r["variant"], r["expected"], r["observed"], r["detector"], format_cell(r["value"]),
-             format_cell(r["threshold"]), "ok" if r["ok"] else "NOT OK", f"{r['seconds']:.1f}"] for r in records]
+             format_cell(r["threshold"]), ok_text(r), f"{r['seconds']:.1f}"] for r in records]
     head = ["case", "variant", "expected", "observed", "detector", "value", "threshold", "ok", "s"]
     widths = [max(len(str(x)) for x in col) for col in zip(head, *rows)]
     fmt = "  ".join(f"{{:{w}}}" for w in widths)
@@ -64,11 +73,11 @@ def write_reports(records: list[dict], cases, out_dir: Path) -> dict:
     write_text(paths["csv"], csv_text(records))
     write_text(paths["json"], json.dumps(records, indent=1) + "\n")
     plots_stability.matrix_figure(records, paths["figure"])
-    bad = [r for r in records if not r["ok"]]
+    bad = [r for r in records if r["ok"] is False]
     summary = (f"{len(records)} case x variant runs, {len(records) - len(bad)} as expected"
                + (f"; NOT as expected: {', '.join(r['case'] + '/' + r['variant'] for r in bad)}" if bad else "")
                + f"; {sum(r['seconds'] for r in records):.0f} s in all.")
-    rows = [{**row, "status": "pass" if row["ok"] else "fail"} for row in table_rows(records)]
+    rows = [{**row, "status": {True: "pass", False: "fail"}.get(row["ok"], "skip")} for row in table_rows(records)]
     sections = [("Matrix", [report_html.text(summary), report_html.figures([paths["figure"]], out_dir),
                             report_html.table(rows, list(RECORD_KEYS) + ["also"], status_column="status"),
                             report_html.links([paths["markdown"], paths["csv"], paths["json"]], out_dir)])]
@@ -80,7 +89,7 @@ def write_reports(records: list[dict], cases, out_dir: Path) -> dict:
                                    + (f" Thesis {case.thesis}." if case.thesis else ""))]
         for r in mine:
             blocks.append(report_html.text(f"{r['variant']} (expected {r['expected']}, observed {r['observed']}): "
-                                           f"{r['note']} {json.dumps(r['changes'])}; {_also_text(r['also'])}"))
+                                           f"{r['note']} {json.dumps(r['changes'])}; {_also_text(r['also'], r.get('reason', ''))}"))
             folder = out_dir / case.name / r["variant"]
             if folder.is_dir():
                 blocks.append(report_html.links(sorted(p for p in folder.iterdir()

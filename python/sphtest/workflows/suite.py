@@ -875,9 +875,6 @@ def run_suite(suite: Suite, out_dir, options: ChainOptions, only: list[str] | No
     jobs, threads = jobs_and_threads(suite, cases, jobs, threads)
     options = replace(options, threads=threads, threads_ceiling=ceiling)
     if suite.kind == "stability":
-        if suite_codes.is_external(options):  # its variants are sphtest's own switches
-            raise UserError(f"--code {options.code}: the stability suite runs variants of sphtest's engine "
-                            "(its own switches); expected a chain suite (smoke, convergence, thesis) or a file")
         from . import stability
         return stability.run_suite(suite, cases, out_dir, options, watch)
     start = time.perf_counter()
