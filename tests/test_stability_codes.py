@@ -72,3 +72,14 @@ def test_the_settings_telling_variants_apart():
         "bSphPkdgravSteps", "bSphAccelStep", "bSphRungLimiter"}
     assert stability_codes.distinguishing_keys(stability.get_case("pairing")) == {"iKernelType"}
     assert stability_codes.distinguishing_keys(stability.get_case("max-rung")) == {"iMaxRung"}
+
+
+def test_binary_paths_are_made_absolute_but_symlinks_kept(tmp_path, monkeypatch):
+    from sphtest.workflows.suite import ChainOptions
+
+    target = fake_code(tmp_path / "real", "swift", "swift-1d", SWIFT_1D_MINIMAL)
+    (tmp_path / "bin").mkdir()
+    (tmp_path / "bin" / "swift").symlink_to(target)    # as a venv's bin/python is a link out of the venv
+    monkeypatch.chdir(tmp_path)
+    options = stability_codes.code_options(ChainOptions(cache="", code="swift", code_paths=("bin/swift",)))
+    assert options.code_paths == (str(tmp_path / "bin" / "swift"),)

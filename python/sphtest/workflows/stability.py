@@ -732,6 +732,13 @@ def judge_on_code(records: list[dict]) -> None:
             r["reason"] = f"not judged: no variant expected to {'fail' if missing[0] == 'fails' else 'pass'} ran"
 
 
+def record_line(r: dict) -> str:
+    """One variant's line for the terminal."""
+    return (f"{r['case']:18s} {r['variant']:18s} expected {r['expected']:6s} observed {r['observed']:6s} "
+            f"{r['detector']} = {format_cell(r['value'])} (threshold {format_cell(r['threshold'])})  "
+            f"{ok_text(r)}  {r['seconds']:.1f} s" + (f"  {r['reason']}" if r.get("reason") else ""))
+
+
 def run_case(case: Case, ctx: Context, variants=None) -> list[dict]:
     """Run every variant of ``case`` (or those named in ``variants``); one record each."""
     records = []
@@ -764,13 +771,14 @@ def run_case(case: Case, ctx: Context, variants=None) -> list[dict]:
         if out.observed == NOT_APPLICABLE:
             record["ok"] = None
         records.append(plain(record))
-        ctx.say(f"{case.name:18s} {variant.name:18s} expected {variant.expected:6s} observed {out.observed:6s} "
-                f"{case.detector} = {format_cell(out.value)} (threshold {format_cell(case.threshold)})  "
-                f"{ok_text(record)}  {seconds:.1f} s" + (f"  {record['reason']}" if record.get("reason") else ""))
+        if ctx.code is None:
+            ctx.say(record_line(record))
         if ctx.watch is not None:
             ctx.watch.update(1)
-    if ctx.code is not None:
+    if ctx.code is not None:  # judged once the case's variants have run
         judge_on_code(records)
+        for record in records:
+            ctx.say(record_line(record))
     return records
 
 

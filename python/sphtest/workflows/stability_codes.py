@@ -12,6 +12,7 @@ a run of a code at all. A run stopped by its budget or the no-progress watch is 
 from __future__ import annotations
 
 import contextlib
+import os
 from pathlib import Path
 
 from . import suite_codes
@@ -40,7 +41,8 @@ def code_options(options):
     from .. import codes
     from ..errors import UserError
 
-    options = replace(options, code_paths=tuple(str(Path(p).expanduser().resolve()) for p in options.code_paths))
+    # abspath, not resolve: a venv's bin/python is a symlink that must stay the venv's
+    options = replace(options, code_paths=tuple(os.path.abspath(Path(p).expanduser()) for p in options.code_paths))
     driver = codes.get(options.code).DRIVER
     found = driver.find(options.code_paths)
     if not any(b.problem is None for b in found):
