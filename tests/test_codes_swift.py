@@ -181,3 +181,15 @@ def test_budget_stops_a_run_that_keeps_writing(sod1d):
     record = json.loads((sod1d / "sod.run.json").read_text())
     assert record["reason"] == "still running after its wall-clock budget of 2 s"
     assert 2 <= record["wall_seconds"] < 20
+
+
+def test_an_output_name_with_a_folder_runs_the_code_in_that_folder(sod1d):
+    fake = fake_code(sod1d / "bins", "swift", "swift-1d", SWIFT_1D)
+    out = _run(["run", "sod.par", "-o", "runs/swift/sod", "--code", "swift", "--code-path", fake, "--threads", "1",
+                "--set", "nSteps=10", "--set", "iOutInterval=10", "-q"], sod1d)
+    assert out.returncode == 0, out.stderr
+    folder = sod1d / "runs" / "swift"
+    record = json.loads((folder / "sod.run.json").read_text())
+    assert record["status"] == "ok" and record["snapshots"][-1]["step"] == 10
+    assert (folder / "sod.yml").is_file() and (folder / "sod_0000.hdf5").is_file()
+    assert not (sod1d / "sod.yml").exists() and not (sod1d / "sod.run.json").exists()

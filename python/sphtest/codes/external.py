@@ -9,6 +9,7 @@ steps, and its cost by its own logs.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import time
@@ -93,9 +94,18 @@ def run_code(driver: base.Driver, parfile: Path, tokens: list, *, code_paths=(),
     if not driver.runs:
         raise UserError(f"--code {driver.name}: {driver.title} reads snapshots only; run the code yourself and "
                         "score its snapshots with `sphtest compare SNAP --ic PREFIX.json`")
-    folder = Path.cwd()
     driver.check_options(options or {})
     run = load_run(parfile, tokens, _threads(threads), sidecar, options)
+    # achOutName (or -o) may name a folder: the code runs in it and sees the bare name, as
+    # pkdgrav3 and SWIFT resolve their own output names against the folder they run in.
+    named = Path(run.outname)
+    folder = (Path.cwd() / named.parent).resolve()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise UserError(f"{run.par.where('achOutName')}: achOutName {run.outname!r}: cannot make the folder "
+                        f"{folder}: {err.strerror}; expected a folder this user may write") from None
+    run = dataclasses.replace(run, outname=named.name)
     record = {"sphtest_run": 1, "code": driver.name, "sphtest_version": __version__, "parfile": str(parfile),
               "outname": run.outname, "threads": run.threads, "options": run.options, "status": None, "reason": "", "exit_code": None,
               "budget_seconds": budget, "stall_seconds": stall, "binary": None, "version": None, "build": {},
