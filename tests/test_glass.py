@@ -170,6 +170,33 @@ def test_tiled_glass_has_no_seams(small_glass):
     assert gq.quality(gap.pos, gap.box, 2)["density_noise"] > 2 * tile_noise
 
 
+@pytest.fixture(scope="module")
+def small_glass_3d(tmp_path_factory):
+    return G.cached_glass(cache_dir=tmp_path_factory.mktemp("cache3d"), shape=(8, 8, 8), box=(1.0, 1.0, 1.0),
+                          kernel=1, n_smooth=50.0, steps=60, gamma=5 / 3)
+
+
+def test_tiled_3d_glass_is_as_smooth_at_its_seams_as_inside(small_glass_3d):
+    # The thesis-sized ICs tile a 16^3 glass hundreds of times: a periodic glass must
+    # meet its copies as it meets itself, so the particles within a spacing of a face
+    # between copies scatter as the others do.
+    base = small_glass_3d
+    tiled = G.tile(base, (2, 2, 2))
+    rho = gq.measure_density(tiled.pos, tiled.box, 3)
+    seam, interior = gq.seam_noise(tiled.pos, rho, tiled.box, (2, 2, 2), width=base.spacing)
+    assert seam < 1.25 * interior
+    assert gq.noise(rho) == pytest.approx(base.quality["density_noise"], rel=0.01)
+    # A copy mirrored along x is still a periodic glass but meets its neighbours at
+    # faces that do not fit: that shows at the seams.
+    right = tiled.pos[:, 0] >= 0
+    mirrored = tiled.pos.copy()
+    mirrored[right, 0] = base.box[0] - mirrored[right, 0]
+    mirrored = G.wrap(mirrored, tiled.box)
+    rho_m = gq.measure_density(mirrored, tiled.box, 3)
+    seam_m, interior_m = gq.seam_noise(mirrored, rho_m, tiled.box, (2, 1, 1), width=base.spacing)
+    assert seam_m > 2 * interior_m
+
+
 def test_scale_is_uniform_only(small_glass):
     scaled = G.scale(small_glass, (0.5, 0.5))
     assert np.allclose(scaled.pos, small_glass.pos * 0.5)

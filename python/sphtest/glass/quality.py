@@ -82,6 +82,27 @@ def structure_factor(pos, k: np.ndarray) -> np.ndarray:
     return (re * re + im * im) / pos.shape[0]
 
 
+def seam_noise(pos, rho, box, reps, width: float) -> tuple[float, float]:
+    """Density scatter at a tiling's seams and away from them: (seam, interior).
+
+    The tiling ``reps`` of ``box`` has faces every box/reps along each axis (and at the
+    box's own periodic faces); particles within ``width`` of a face are the seam's.
+    Each figure is the RMS of rho/<rho> - 1 over its particles, <rho> the mean of all.
+    """
+    pos = np.asarray(pos, dtype=np.float64)
+    dim = pos.shape[1]
+    tile_box = np.asarray(box, dtype=np.float64)[:dim] / np.asarray(reps, dtype=np.float64)[:dim]
+    # Faces sit at -L/2 + k * tile (k integer): distance to the nearest along each axis.
+    phase = np.mod(pos + np.asarray(box, dtype=np.float64)[:dim] / 2.0, tile_box)
+    near = np.minimum(phase, tile_box - phase) < width
+    seam = np.any(near[:, np.asarray(reps)[:dim] > 1], axis=1)
+    dev = np.asarray(rho, dtype=np.float64) / np.mean(rho) - 1.0
+    if not seam.any() or seam.all():
+        raise UserError(f"seam_noise: width {width:g} leaves no particles {'off' if seam.all() else 'at'} "
+                        "the seams; expected a width below half a tile")
+    return float(np.sqrt(np.mean(dev[seam] ** 2))), float(np.sqrt(np.mean(dev[~seam] ** 2)))
+
+
 # The figures of merit ``quality`` reports (and suites may bound); the rest of its dict describes the measurement.
 QUALITY_METRICS = ("density_noise", "max_density_dev", "pressure_noise", "vrms", "vrms_over_c", "s_lattice_max",
                    "s_lattice_mean", "grid_survival")

@@ -110,19 +110,22 @@ def glass_block(shape, box, *, seed: int = 0, cache=None, gamma: float = 5 / 3, 
     ``MAX_GLASS_SIDE`` particles a side and cached by its recipe (``sphtest.glass.make.cached_glass``).
 
     The base starts from the thesis's perturbed grid when its cells are cubic, else
-    from random positions. ``glass_options`` overrides the relaxation recipe (steps, kernel...).
+    from random positions. ``glass_options`` overrides the relaxation recipe (steps, kernel...);
+    its ``tile_side`` replaces ``MAX_GLASS_SIDE``.
     """
     shape = tuple(int(s) for s in shape)
     box = tuple(float(b) for b in box)
     dim = len(shape)
     if len(box) != dim:
         raise UserError(f"glass: {len(box)} box lengths for shape {shape}; expected {dim}")
-    reps = tile_reps(shape, min_reps)
+    glass_options = dict(glass_options or {})
+    max_side = int(glass_options.pop("tile_side", MAX_GLASS_SIDE))
+    reps = tile_reps(shape, min_reps, max_side)
     base_shape = tuple(s // r for s, r in zip(shape, reps))
     base_box = tuple(b / r for b, r in zip(box, reps))
     recipe = {"shape": base_shape, "box": base_box, "dim": dim, "seed": int(seed), "gamma": float(gamma),
               "start": "perturbed" if _cubic_cells(base_shape, base_box) else "random"}
-    recipe.update(glass_options or {})
+    recipe.update(glass_options)
     base = glass_mod.cached_glass(cache_dir=cache, **recipe)
     if base.n != math.prod(base_shape) or base.dim != dim:
         raise UserError(f"glass cache: a glass of {base.n} particles in {base.dim}D for shape {base_shape}; "

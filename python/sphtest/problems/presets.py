@@ -21,6 +21,10 @@ DEFAULT_PRESET = "ci"
 # that number) for 100 steps, minutes less on 2 cores, noise about 1 %.
 CI_GLASS = {"kernel": 1, "n_smooth": 50.0, "steps": 100}
 CI_GLASS_2D = {"kernel": 1, "n_smooth": 20.0, "steps": 100}
+# The thesis-sized scenes tile a 16^3 glass (the recommended recipe, ~1.5 min on 2
+# cores) instead of a 32^3 one (~5-13 min): a periodic glass tiles without seams and
+# the 16^3 tiles measure as a whole 32^3 relaxation does (benchmarks/glass_tiling.py).
+THESIS_GLASS = {"tile_side": 16}
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """Sedov presets: the thesis's 128^3 blast, CI sizes and convergence ladders."""
 from __future__ import annotations
 
-from ..presets import CI_GLASS, CI_GLASS_2D, Preset
+from ..presets import CI_GLASS, CI_GLASS_2D, THESIS_GLASS, Preset
 from ...errors import UserError
 from .ic import THESIS_RADIUS, check_energy
 
@@ -12,8 +12,8 @@ SEDOV_1D_COUNT = 2
 SEDOV_2D_COUNT = 4
 
 PRESETS = {p.name: p for p in (
-    Preset("thesis", "sedov", 3, (128,), "the thesis's 128^3 glass (a 32^3 glass tiled 4x4x4), energy in r < 0.02",
-           options={"radius": THESIS_RADIUS}),
+    Preset("thesis", "sedov", 3, (128,), "the thesis's 128^3 glass (a 16^3 glass tiled 8x8x8), energy in r < 0.02",
+           glass=THESIS_GLASS, options={"radius": THESIS_RADIUS}),
     Preset("ci", "sedov", 2, (64,), "2D 64^2 glass (cylindrical blast): seconds on 2 cores", glass=CI_GLASS_2D,
            options={"count": SEDOV_2D_COUNT}),
     Preset("ci-3d", "sedov", 3, (16,), "3D 16^3 glass", glass=CI_GLASS),

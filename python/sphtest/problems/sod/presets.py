@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from ...errors import UserError
-from ..presets import CI_GLASS, CI_GLASS_2D, Preset
+from ..presets import CI_GLASS, CI_GLASS_2D, THESIS_GLASS, Preset
 
 # The thesis's viscosity (alpha 1.5, beta 3) and nSmooth 32 are kept by the
 # `thesis` presets. The others use what measured best here: in 1D the cubic
@@ -13,7 +13,8 @@ SOD_1D_RUN = {"nSmooth": 4, "dConstAlpha": 1.0, "dConstBeta": 2.0}
 CUBE = {"geometry": "cube"}
 
 PRESETS = {p.name: p for p in (
-    Preset("thesis", "sod", 3, (256,), "the thesis's tube: 256x32x32 + 128x16x16 glasses = 294912 particles"),
+    Preset("thesis", "sod", 3, (256,), "the thesis's tube: 256x32x32 + 128x16x16 glasses = 294912 particles "
+           "(16^3 glasses tiled)", glass=THESIS_GLASS),
     Preset("ci", "sod", 1, (200,), "1D lattice, 200 + 25 particles: seconds on 2 cores", run=SOD_1D_RUN),
     Preset("ci-2d", "sod", 2, (64,), "2D strip of glasses, 64x32 + 16x16 = 2304 particles", glass=CI_GLASS_2D),
     Preset("ci-3d", "sod", 3, (64,), "3D tube, 64x16x16 + 32x8x8 = 18432 particles", glass=CI_GLASS),
