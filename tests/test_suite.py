@@ -206,3 +206,16 @@ def test_builtin_name_wins_over_a_folder_of_that_name(tmp_path, monkeypatch):
         suite.resolve_suite_path("missing.toml")
     with pytest.raises(suite.UserError, match="not a suite file or built-in suite"):
         suite.resolve_suite_path("nonesuch")
+
+
+def test_a_running_stage_shows_its_step_and_the_time_left(tmp_path):
+    # The thesis's blasts run for many minutes: the display says where the run is and how
+    # long the steps left take at the rate of the steps so far.
+    (tmp_path / "logs").mkdir()
+    (tmp_path / "logs" / "check.out").write_text(json.dumps({"parameters": {"nSteps": 300}}))
+    (tmp_path / "sim.steps.jsonl").write_text('{"step": 1}\n' * 7)
+    text = suite._stage_text("run", tmp_path, time.monotonic() - 70.0)
+    assert text.startswith("run 7/300 steps, 70 s, about 48 min 5") and text.endswith(" s left")
+    (tmp_path / "sim.steps.jsonl").write_text('{"step": 1}\n' * 300)
+    assert suite._stage_text("run", tmp_path, time.monotonic() - 70.0) == "run 300/300 steps, 70 s"
+    assert suite._stage_text("ic", tmp_path, time.monotonic() - 5.0) == "ic, 5 s"

@@ -528,20 +528,28 @@ def _option(argv: list, flag: str):
 
 
 def _stage_text(name: str, case_dir: Path, started: float, argv: list = ()) -> str:
-    """What a running stage is doing, for a progress display: ``run 23/60 steps, 12 s``.
+    """What a running stage is doing, for a progress display: ``run 23/60 steps, 12 s, about 19 s left``.
 
-    Another code's run writes no step records: ``run on pkdgrav3, 390 s of its 589 s budget``.
+    The time left assumes the steps to come cost what the steps so far did on average
+    (a blast's first steps cost more, so early on it is an overestimate). Another code's
+    run writes no step records: ``run on pkdgrav3, 390 s of its 589 s budget``.
     """
-    elapsed = f"{time.monotonic() - started:.0f} s"
+    from ..progress import duration
+
+    seconds = time.monotonic() - started
+    elapsed = f"{seconds:.0f} s"
     code = _option(argv, "--code") if name == "run" else None
     if code and not codes.is_builtin(code):
         budget = _option(argv, "--budget")
         return f"run on {code}, {elapsed}" + (f" of its {float(budget):.0f} s budget" if budget else "")
     text = name
+    left = ""
     if name == "run":
-        total = _steps_total(case_dir)
-        text += f" {_steps_done(case_dir)}{f'/{total}' if total else ''} steps"
-    return f"{text}, {elapsed}"
+        total, done = _steps_total(case_dir), _steps_done(case_dir)
+        text += f" {done}{f'/{total}' if total else ''} steps"
+        if total and 0 < done < total:
+            left = f", about {duration(seconds * (total - done) / done)} left"
+    return f"{text}, {elapsed}{left}"
 
 
 class StageFailed(Exception):
