@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from conftest import sphtest_env
 
-from sphtest.workflows import suite
+from sphtest.workflows import suite, suite_figures
 from sphtest.errors import UserError
 
 def _env():
@@ -219,3 +219,66 @@ def test_a_running_stage_shows_its_step_and_the_time_left(tmp_path):
     (tmp_path / "sim.steps.jsonl").write_text('{"step": 1}\n' * 300)
     assert suite._stage_text("run", tmp_path, time.monotonic() - 70.0) == "run 300/300 steps, 70 s"
     assert suite._stage_text("ic", tmp_path, time.monotonic() - 5.0) == "ic, 5 s"
+
+
+def _blast_records():
+    # Two cases' compare records as the thesis suite's blasts leave them (r_s ~ t^0.4).
+    def recs(scale):
+        return [{"time": t, "metrics": {"shock_radius": scale * 0.9 * t ** 0.4, "shock_radius_exact": 0.9 * t ** 0.4}}
+                for t in (0.05, 0.1, 0.15)]
+    return [{"case": "ball", "records": recs(1.0), "reference": "the thesis: the radius matches perfectly"},
+            {"case": "particle", "records": recs(0.97)}]
+
+
+def test_a_figure_across_cases_plots_each_cases_snapshots_and_tables_them(tmp_path):
+    path = _write(tmp_path, """
+        [[case]]
+        name = "ball"
+        ic = { test = "sedov", preset = "ci" }
+        reference = "the thesis: the radius matches perfectly"
+        bounds = { shock_radius_err = 0.1 }
+        [[case]]
+        name = "particle"
+        ic = { test = "sedov", preset = "ci", inject = "particle" }
+        bounds = { shock_radius_err = 0.1 }
+        [[figure]]
+        name = "radius"
+        title = "r_s(t)"
+        cases = ["ball", "particle"]
+        y = ["shock_radius", "shock_radius_exact"]
+        """)
+    loaded = suite.load_suite(str(path))
+    assert loaded.cases[0].reference.startswith("the thesis") and loaded.figures[0]["cases"] == ["ball", "particle"]
+    rows = suite_figures.series(loaded.figures[0], _blast_records())
+    assert [(r["case"], r["time"]) for r in rows][:4] == [("ball", 0.05), ("ball", 0.1), ("ball", 0.15),
+                                                          ("particle", 0.05)]
+    assert rows[-1]["shock_radius"] == pytest.approx(0.97 * rows[-1]["shock_radius_exact"])
+    summary = {"suite": "t", "description": "", "verdict": "pass", "wall_seconds": 1.0, "engine": "sphtest",
+               "cases": [dict(r, scene={}, verdict="pass", bounds={}, metrics={}, stages={}, files=[])
+                         for r in _blast_records()], "orders": [], "figures": loaded.figures}
+    html = suite.write_index(tmp_path / "out", summary, "").read_text()
+    assert (tmp_path / "out" / "figures" / "radius.png").stat().st_size > 1000
+    assert "Across cases" in html and 'src="figures/radius.png"' in html and html.count("<tr") >= 2 + 6
+    assert "Reference: the thesis: the radius matches perfectly" in html
+
+
+def test_a_figure_of_a_case_the_suite_lacks_is_refused_in_one_line(tmp_path):
+    path = _write(tmp_path, """
+        [[case]]
+        name = "ball"
+        ic = { test = "sedov", preset = "ci" }
+        [[figure]]
+        name = "radius"
+        cases = ["bal"]
+        y = ["shock_radius"]
+        """)
+    with pytest.raises(UserError, match=r"\[\[figure\]\] #1.cases: 'bal' is not a case of this suite"):
+        suite.load_suite(str(path))
+    bad = _write(tmp_path, """
+        [[case]]
+        name = "ball"
+        ic = { test = "sedov", preset = "ci" }
+        reference = 3
+        """, name="r.toml")
+    with pytest.raises(UserError, match=r"reference: 3; expected a string"):
+        suite.load_suite(str(bad))

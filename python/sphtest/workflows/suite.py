@@ -64,7 +64,7 @@ from ..glass.quality import QUALITY_METRICS
 from ..io import cache as cache_mod
 from ..io.atomic import link_or_copy, write_text
 from ..scoring.judge import judge
-from . import suite_codes
+from . import suite_codes, suite_figures
 
 try:  # Python 3.11+
     import tomllib
@@ -76,7 +76,7 @@ IC_OPTIONS = ("test", "preset", "dim", "resolution", "inject", "radius", "count"
 RELAX_OPTIONS = ("shape", "box", "dim", "start", "velocity", "seed", "steps", "dt", "damper", "kernel", "nsmooth",
                  "gamma", "alpha", "beta", "temperature", "units", "isentrope_every", "stop_at", "tile")
 CASE_KEYS = ("name", "description", "relax", "ic", "par", "sidecar", "set", "threads", "check", "analytic",
-             "compare", "bounds", "preset_bounds", "resolutions", "orders", "timeout")
+             "compare", "bounds", "preset_bounds", "resolutions", "orders", "timeout", "reference")
 COMPARE_KEYS = ("preset", "snapshots", "plot")
 # Files a cached IC consists of; the case folder gets them under the same prefix.
 IC_PREFIX = "sim"
@@ -108,6 +108,7 @@ class Case:
     group: str | None = None        # ladder this case belongs to
     orders: dict = field(default_factory=dict)
     timeout: float | None = None    # seconds per stage
+    reference: str = ""             # what the scene's source (the thesis) shows and states, for the page
 
     @property
     def kind(self) -> str:
@@ -140,6 +141,7 @@ class Suite:
     jobs: int = 1
     cases: list = field(default_factory=list)
     kind: str = "chain"
+    figures: list = field(default_factory=list)     # [[figure]] tables (suite_figures)
 
 
 def _merge(base: dict, over: dict) -> dict:
@@ -227,6 +229,9 @@ def case_from_table(table: dict, path, place: str, base_dir: Path | None = None)
     if not (snaps in ("last", "all") or (isinstance(snaps, list) and all(isinstance(s, int) for s in snaps))):
         raise UserError(f"{path}: {place}.compare.snapshots: {snaps!r}; expected \"last\", \"all\" or a list of steps")
     _check_bound_names(path, place, table, ic, relax)
+    reference = table.get("reference", "")
+    if not isinstance(reference, str):
+        raise UserError(f"{path}: {place}.reference: {reference!r}; expected a string (what the source states)")
     threads = table.get("threads")
     if threads is not None and (not isinstance(threads, int) or threads < 0):
         raise UserError(f"{path}: {place}.threads: {threads!r}; expected a whole number >= 0")
@@ -237,7 +242,7 @@ def case_from_table(table: dict, path, place: str, base_dir: Path | None = None)
         bounds=_check_numbers(path, f"{place}.bounds", _expect_table(path, f"{place}.bounds", table.get("bounds", {}))),
         preset_bounds=bool(table.get("preset_bounds", False)),
         orders=_check_numbers(path, f"{place}.orders", _expect_table(path, f"{place}.orders", table.get("orders", {}))),
-        timeout=table.get("timeout"),
+        timeout=table.get("timeout"), reference=reference,
     )
 
 
@@ -298,9 +303,9 @@ def load_suite(name_or_path: str) -> Suite:
         raise UserError(f"{path}: {err}; expected a TOML suite file") from None
     head = _expect_table(path, "[suite]", data.get("suite", {}))
     defaults = _expect_table(path, "[defaults]", data.get("defaults", {}))
-    unknown = sorted(set(data) - {"suite", "defaults", "case"})
+    unknown = sorted(set(data) - {"suite", "defaults", "case", "figure"})
     if unknown:
-        raise UserError(f"{path}: [{unknown[0]}]: unknown table; expected [suite], [defaults], [[case]]")
+        raise UserError(f"{path}: [{unknown[0]}]: unknown table; expected [suite], [defaults], [[case]], [[figure]]")
     tables = data.get("case", [])
     if not isinstance(tables, list) or not tables:
         raise UserError(f"{path}: [[case]]: no cases; expected at least one [[case]] table")
@@ -319,8 +324,9 @@ def load_suite(name_or_path: str) -> Suite:
     jobs = head.get("jobs", 1)
     if not isinstance(jobs, int) or jobs < 1:
         raise UserError(f"{path}: [suite].jobs: {jobs!r}; expected a whole number >= 1")
+    figures = suite_figures.figures_from_tables(path, data.get("figure", []), names)
     return Suite(name=str(head.get("name", path.stem)), path=str(path), description=str(head.get("description", "")),
-                 threads=head.get("threads"), jobs=jobs, cases=cases, kind=kind)
+                 threads=head.get("threads"), jobs=jobs, cases=cases, kind=kind, figures=figures)
 
 
 def _chain_cases(path: Path, tables: list, defaults: dict) -> list[Case]:
@@ -598,7 +604,8 @@ class CaseRun:
                        "parameters": case.parameters(), "n_particles": None,
                        "scene": {k: v for k, v in (case.ic or {}).items() if k in ("test", "dim", "resolution")},
                        "metrics": {}, "records": [], "bounds": self.bounds, "verdict": "error", "failed": [],
-                       "error": "", "stages": {}, "cost": {}, "files": []}
+                       "error": "", "stages": {}, "cost": {}, "files": [],
+                       "reference": case.reference}
 
     def stage(self, name: str, argv: list, cwd: Path | None = None, log_dir: Path | None = None,
               ok_codes=(0,), check: bool = True) -> StageResult:
@@ -912,7 +919,7 @@ def run_suite(suite: Suite, out_dir, options: ChainOptions, only: list[str] | No
     summary = {"suite": suite.name, "description": suite.description, "path": suite.path, "version": __version__,
                "verdict": verdict, "wall_seconds": time.perf_counter() - start, "engine": options.engine or "sphtest",
                "code": options.code, "jobs": jobs, "threads": threads, "max_bounds": options.max_bounds,
-               "cases": records, "orders": orders}
+               "cases": records, "orders": orders, "figures": suite.figures}
     write_text(out_dir / "summary.json", json.dumps(summary, indent=1, default=str))
     write_results_csv(out_dir / "results.csv", records)
     roles = {"parameters": list(dict.fromkeys(k for r in records for k in r.get("parameters", {}))),
@@ -1047,6 +1054,8 @@ def write_index(out_dir: Path, summary: dict, table_text: str) -> Path:
                              h.links([out_dir / "summary.json", out_dir / "results.csv"], out_dir)])]
     if summary.get("orders"):
         sections.append(("Convergence", [h.table(summary["orders"], status_column="verdict")]))
+    if summary.get("figures"):
+        sections.append(("Across cases", suite_figures.page_blocks(out_dir, summary)))
     for rec in summary["cases"]:
         case_dir = out_dir / rec["case"]
         test = rec.get("scene", {}).get("test", "")
@@ -1055,6 +1064,8 @@ def write_index(out_dir: Path, summary: dict, table_text: str) -> Path:
             blocks.append(h.text(rec["description"]))
         if rec.get("error"):
             blocks.append(h.text(f"error: {rec['error']}"))
+        if rec.get("reference"):
+            blocks.append(h.text(f"Reference: {rec['reference']}"))
         if rec.get("reason"):  # another code's run: not applicable, hang, crash
             blocks.append(h.text(f"{rec['verdict']}: {rec['reason']}"))
             if rec.get("last_lines"):
