@@ -141,7 +141,7 @@ def test_density_entropy_square_bulges_conductivity_keeps_its_edges(tmp_path):
     rec = {r["variant"]: r for r in stability.run_case(stability.get_case("square"), ctx)}
     bare, fixed = rec["density-entropy"], rec["conductivity"]
     assert bare["ok"] and fixed["ok"], (bare, fixed)
-    assert bare["value"] > 2 * bare["threshold"] > 4 * fixed["value"]
+    assert bare["value"] > 1.5 * bare["threshold"] and bare["threshold"] > 4 * abs(fixed["value"])
     assert bare["also"]["pressure_blip"] > 4 * fixed["also"]["pressure_blip"]
     assert bare["also"]["corner_rounding"] > fixed["also"]["corner_rounding"]
 

@@ -650,9 +650,10 @@ CASES = (
              Variant("no-conductivity", "fails", {"dSphConductivity": 0.0}),
              Variant("conductivity", "passes", {"dSphConductivity": 1.0}),
          ), run_contact_blip, thesis="§4.3, fig. 4.6"),
-    # Threshold: the equal-area circle's edges lie 0.128 a out; measured at t = 1 (N = 64 / 32):
-    # no conductivity 0.124 / 0.191, conductivity 0.022 / 0.052.
-    Case("square", "Surface tension at the square test's contact (Saitoh & Makino 2013)", "edge_err", 0.07, (
+    # Threshold: the equal-area circle's edges lie 0.128 a out; measured at t = 1, N = 64: on this
+    # case's glass (100 relaxation steps) no conductivity 0.092, conductivity -0.0055; on the
+    # ladder's glass 0.124 and 0.022 (N = 32: 0.191, 0.052). 0.05 leaves about 2x either side.
+    Case("square", "Surface tension at the square test's contact (Saitoh & Makino 2013)", "edge_err", 0.05, (
         Variant("density-entropy", "fails", {"dSphConductivity": 0.0},
                 note="sphtest's formulation: rho smoothed, entropy not: a pressure blip rounds the square"),
         Variant("conductivity", "passes", {"dSphConductivity": 1.0},
