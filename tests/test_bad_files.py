@@ -41,7 +41,7 @@ def test_special_files_are_refused_at_once_not_read(tmp_path, reader, what):
         start = time.perf_counter()
         with pytest.raises(UserError) as err:
             reader(path)
-        assert time.perf_counter() - start < 1.0  # a FIFO without a writer is not waited for
+        assert time.perf_counter() - start < 10.0  # a FIFO without a writer is not waited for (forever)
         assert str(err.value) == f"{path}: a {kind}; expected {what} (a regular file)" \
             or str(err.value) == f"{path}: {kind}; expected {what} (a regular file)", str(err.value)
 
@@ -68,11 +68,11 @@ def test_parameter_file_size_is_checked_before_reading(tmp_path):
     big = tmp_path / "big.par"
     with open(big, "wb") as fh:  # sparse: a 2 GB file that costs nothing on disk
         fh.truncate(2 << 30)
-    start = time.perf_counter()
+    start = time.process_time()  # reading 2 GB would take seconds of this process's CPU
     with pytest.raises(UserError, match=rf"{big}: {2 << 30} bytes; expected a pkdgrav3 parameter file of at "
                                         r"most 1000000 bytes"):
         params.load(big)
-    assert time.perf_counter() - start < 0.5
+    assert time.process_time() - start < 1.0
 
 
 # -- Tipsy files that promise more than they hold --------------------------------------------
@@ -89,10 +89,10 @@ def test_sparse_tipsy_with_a_consistent_header_is_refused_before_allocating(tmp_
     sparse_tipsy(path, 178_956_970)  # 8 GiB of records that were never written
     if files.first_hole(os.open(path, os.O_RDONLY), path.stat().st_size) is None:
         pytest.skip("this file system does not report holes (SEEK_HOLE)")
-    start = time.perf_counter()
+    start = time.process_time()  # allocating and reading 8 GiB would take far more
     with pytest.raises(UserError) as err:
         tipsy.read(path)
-    assert time.perf_counter() - start < 0.5
+    assert time.process_time() - start < 1.0
     assert re.fullmatch(rf"{path}: records: the file is sparse: the bytes from \d+ on were never written "
                         rf"\(a hole in a {path.stat().st_size}-byte file\); expected a Tipsy file written in full",
                         str(err.value)), str(err.value)

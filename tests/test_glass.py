@@ -205,14 +205,15 @@ def test_scale_is_uniform_only(small_glass):
         G.scale(small_glass, (1.0, 2.0))
 
 
-def test_cached_glass_second_call_reads_the_same_glass(tmp_path):
-    import time
-
+def test_cached_glass_second_call_reads_the_same_glass(tmp_path, monkeypatch):
     recipe = dict(shape=(12, 12), box=(1.0, 1.0), steps=10, gamma=1.4)
     first = G.cached_glass(cache_dir=tmp_path, **recipe)
-    start = time.perf_counter()
+
+    def no_relaxing(**kwargs):
+        raise AssertionError("relaxed again instead of reading the cache")
+
+    monkeypatch.setattr(G, "make_glass", no_relaxing)
     second = G.cached_glass(cache_dir=tmp_path, **recipe)
-    assert time.perf_counter() - start < 0.2
     assert np.array_equal(first.pos, second.pos) and second.quality == first.quality
     assert len(list((tmp_path / "glasses").glob("glass-*.npz"))) == 1
 

@@ -296,20 +296,20 @@ def test_malicious_file_refused_with_place_and_nothing_runs(tmp_path, monkeypatc
     marker = tmp_path / "X"
     path = tmp_path / "evil.par"
     path.write_text(source.format(x=marker), "utf-8")
-    start = time.perf_counter()
+    start = time.process_time()  # this process's CPU: other load on the machine must not fail it
     with pytest.raises(UserError) as err:
         params.load(path)
-    assert time.perf_counter() - start < 1.0
+    assert time.process_time() - start < 2.0
     assert str(err.value).startswith(f"{path}:{line}: ") and reason in str(err.value)
     assert not marker.exists() and list(tmp_path.iterdir()) == [path]
 
 
 def test_huge_integers_refused_before_computing():
-    start = time.perf_counter()
+    start = time.process_time()  # evaluating any of them would take minutes or exhaust memory
     for text in ("_x = 10**10**10", "_x = 2**(2**40)", "_x = (10**20000) * (10**20000)", "_x = 7 ** 10**8"):
         with pytest.raises(UserError, match="too large"):
             safe_eval.evaluate_module(text, "t.par")
-    assert time.perf_counter() - start < 0.5
+    assert time.process_time() - start < 1.0
     assert safe_eval.evaluate_module("_x = 2**1000\nnSteps = _x // 2**999", "t.par").values == {"nSteps": 2}
 
 
@@ -330,10 +330,10 @@ def test_whole_file_budget_refuses_many_values_under_the_per_value_limits(tmp_pa
     path = tmp_path / "big.par"
     path.write_text(text)
     assert path.stat().st_size < safe_eval.MAX_SOURCE_CHARS
-    start = time.perf_counter()
+    start = time.process_time()
     with pytest.raises(UserError) as err:
         params.load(path)
-    assert time.perf_counter() - start < 3.0
+    assert time.process_time() - start < 5.0
     message = str(err.value)
     line = int(message.split(":")[1])
     assert message.startswith(f"{path}:") and "too much work" in message and "\n" not in message

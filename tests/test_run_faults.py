@@ -153,11 +153,11 @@ def test_a_second_run_into_a_locked_folder_is_refused_and_changes_nothing(tmp_pa
 
 
 def test_two_cli_runs_into_one_folder_do_not_interleave(tmp_path):
-    sod_1d(tmp_path, n_steps=400, iOutInterval=50)
+    sod_1d(tmp_path, n_steps=4000, iOutInterval=500)  # long enough to be caught holding the lock
     first = start_run(tmp_path)
     try:
         assert wait_for(lambda: (tmp_path / ".lockfile").exists() and (tmp_path / "sod1d.log").exists())
-        # Held still while the second tries: on a quiet machine the 400 steps end in well under a second.
+        # Held still while the second tries: on a quiet machine the steps end in seconds.
         first.send_signal(signal.SIGSTOP)
         second = subprocess.run([sys.executable, "-m", "sphtest.cli", "run", "sod1d.par", "-q", "-n", "10"],
                                 cwd=tmp_path, env=sphtest_env(), capture_output=True, text=True, timeout=120)
@@ -168,7 +168,7 @@ def test_two_cli_runs_into_one_folder_do_not_interleave(tmp_path):
     finally:
         first.kill()
     assert first.returncode == 0
-    assert [json.loads(line)["step"] for line in open(tmp_path / "sod1d.steps.jsonl")] == list(range(1, 401))
+    assert [json.loads(line)["step"] for line in open(tmp_path / "sod1d.steps.jsonl")] == list(range(1, 4001))
     assert not (tmp_path / ".lockfile").exists()
 
 
