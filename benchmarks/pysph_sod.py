@@ -2,7 +2,7 @@
 
 Runs inside the PySPH venv (not sphtest's Python); ``peers.py`` calls it as
 
-    /tmp/pysph-venv/bin/python benchmarks/pysph_sod.py IN.npz OUT.npz
+    PYSPH_VENV/bin/python benchmarks/pysph_sod.py IN.npz OUT.npz
 
 IN.npz: pos (N, 3), vel (N, 3), mass, h (PySPH's h = sphtest's fBall/2), u
 (specific internal energy), box (3,), dim, gamma, alpha, beta, kernel_factor
