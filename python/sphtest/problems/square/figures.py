@@ -40,7 +40,7 @@ def draw_pressure(ax, prof) -> None:
     ax.plot(sd[keep], prof["P"][keep] / prof["P0"], ".", ms=1.5, color="tab:blue", alpha=0.5, rasterized=True)
     ax.axhline(1.0, color="k", lw=0.8, label="exact")
     ax.axvline(0.0, color="0.5", ls=":", lw=0.8)
-    ax.set_xlabel("distance from the exact square's boundary [code length] (negative inside)")
+    ax.set_xlabel("distance from the exact edge [code length], < 0 inside")
     ax.set_ylabel(r"pressure $P / P_0$ (uniform in the IC)")
     ax.legend(fontsize=7)
 
