@@ -228,8 +228,8 @@ def main(argv=None):
         policy_env(name)
     if args.nice:
         os.nice(args.nice)  # inherited by the children and the busy loop
-        # With autogroups the kernel shares the cores between sessions first: the
-        # session's own weight is what gives its processes a quiet machine's share.
+        # With autogroups the kernel shares the cores between autogroups first: the
+        # group's own weight is what gives its processes a quiet machine's share.
         with contextlib.suppress(OSError):
             Path("/proc/self/autogroup").write_text(str(args.nice))
     with tempfile.TemporaryDirectory(prefix="sphtest-threads-") as tmp:
