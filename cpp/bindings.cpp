@@ -22,6 +22,16 @@ py::array view(T* data, std::vector<py::ssize_t> shape, py::handle owner) {
   return py::array(py::dtype::of<T>(), shape, strides, data, owner);
 }
 
+void add_totals(py::dict& d, const Totals& t) {
+  auto vec3 = [](const double* v) { return std::vector<double>(v, v + 3); };
+  d["kinetic"] = t.kinetic;
+  d["thermal"] = t.thermal;
+  d["momentum"] = vec3(t.momentum);
+  d["angular_momentum"] = vec3(t.angular_momentum);
+  d["force"] = vec3(t.force);
+  d["virial"] = t.virial;
+}
+
 py::dict stats_dict(const StepStats& st) {
   py::dict d;
   d["time"] = st.time;
@@ -36,9 +46,7 @@ py::dict stats_dict(const StepStats& st) {
   py::dict phases;
   for (int k = 0; k < PHASE_COUNT; ++k) phases[PHASE_NAMES[k]] = st.phase_seconds[k];
   d["phase_seconds"] = phases;
-  d["kinetic"] = st.totals.kinetic;
-  d["thermal"] = st.totals.thermal;
-  d["momentum"] = std::vector<double>(st.totals.momentum, st.totals.momentum + 3);
+  add_totals(d, st.totals);
   return d;
 }
 
@@ -148,11 +156,8 @@ PYBIND11_MODULE(_engine, m) {
       .def("set_u", &Simulation::set_u, py::arg("u"))
       .def("set_vel", &Simulation::set_vel, py::arg("vel"))
       .def("totals", [](const Simulation& s) {
-             const Totals t = s.totals();
              py::dict d;
-             d["kinetic"] = t.kinetic;
-             d["thermal"] = t.thermal;
-             d["momentum"] = std::vector<double>(t.momentum, t.momentum + 3);
+             add_totals(d, s.totals());
              return d;
            })
       .def("restore", &Simulation::restore, py::arg("time"), py::arg("steps"))

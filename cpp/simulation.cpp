@@ -214,16 +214,28 @@ Totals Simulation::totals() const {
     for (int64_t i = b * chunk; i < std::min(n, (b + 1) * chunk); ++i) {
       const double m = p_.mass[i];
       const double vx = p_.vel(i, 0), vy = p_.vel(i, 1), vz = p_.vel(i, 2);
+      const double x = p_.pos(i, 0), y = p_.pos(i, 1), z = p_.pos(i, 2);
+      const double ax = p_.acc(i, 0), ay = p_.acc(i, 1), az = p_.acc(i, 2);
       t.kinetic += 0.5 * m * (vx * vx + vy * vy + vz * vz);
       t.thermal += m * p_.u[i];
       t.momentum[0] += m * vx; t.momentum[1] += m * vy; t.momentum[2] += m * vz;
+      t.angular_momentum[0] += m * (y * vz - z * vy);
+      t.angular_momentum[1] += m * (z * vx - x * vz);
+      t.angular_momentum[2] += m * (x * vy - y * vx);
+      t.force[0] += m * ax; t.force[1] += m * ay; t.force[2] += m * az;
+      t.virial += m * (x * ax + y * ay + z * az);
     }
   }
   Totals sum;
   for (const Totals& t : part) {
     sum.kinetic += t.kinetic;
     sum.thermal += t.thermal;
-    for (int k = 0; k < 3; ++k) sum.momentum[k] += t.momentum[k];
+    sum.virial += t.virial;
+    for (int k = 0; k < 3; ++k) {
+      sum.momentum[k] += t.momentum[k];
+      sum.angular_momentum[k] += t.angular_momentum[k];
+      sum.force[k] += t.force[k];
+    }
   }
   return sum;
 }

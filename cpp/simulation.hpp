@@ -33,8 +33,12 @@ struct StepInterrupted : std::runtime_error {
 enum Phase { PHASE_CELLS, PHASE_MARKING, PHASE_DENSITY, PHASE_FORCES, PHASE_INTEGRATE, PHASE_COUNT };
 constexpr const char* PHASE_NAMES[PHASE_COUNT] = {"cells", "marking", "density", "forces", "integrate"};
 
+// Sums over the particles for the step record and pkdgrav3's log columns.
 struct Totals {
   double kinetic = 0, thermal = 0, momentum[3] = {0, 0, 0};
+  double angular_momentum[3] = {0, 0, 0};  // sum m (r x v)
+  double force[3] = {0, 0, 0};             // sum m a
+  double virial = 0;                       // sum m (r . a)
 };
 
 struct StepStats {

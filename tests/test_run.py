@@ -57,6 +57,31 @@ def test_run_writes_snapshots_log_and_records(tmp_path, monkeypatch):
     assert np.max(np.abs(p)) < 1e-6 * scale
 
 
+def test_log_columns_are_the_particle_sums_of_the_state_after_the_step():
+    """pkdgrav3's L, F and W columns from the engine's chunked sums, as numpy sums them."""
+    from sphtest.engine import Engine, EngineConfig
+
+    rng = np.random.default_rng(3)
+    n = 12 ** 3
+    g = (np.indices((12, 12, 12)).reshape(3, -1).T + 0.5) / 12 - 0.5
+    pos = g + rng.uniform(-0.02, 0.02, (n, 3))
+    vel = rng.normal(0.0, 0.3, (n, 3))
+    u = 1.0 + 0.5 * (pos[:, 0] > 0)
+    eng = Engine(pos, vel, np.full(n, 1.0 / n), u, EngineConfig(dim=3, box=(1.0, 1.0, 1.0), n_smooth=32))
+    rec = eng.step(0.002)
+    raw = eng.raw
+    m = raw.mass[:, None]
+    want = np.r_[(m * np.cross(raw.pos, raw.vel)).sum(axis=0), (m * raw.acc).sum(axis=0),
+                 np.sum(m[:, 0] * np.einsum("ij,ij->i", raw.pos, raw.acc))]
+    assert np.abs(want[:3]).max() > 1e-6 and abs(want[6]) > 1e-6  # (F cancels to round-off: pair forces)
+    for line in (runner.log_line(eng, rec.wall_seconds, rec), runner.log_line(eng, 0.0)):
+        cols = np.array(line.split()[:13], dtype=float)
+        assert cols[0] == eng.time and cols[2] == pytest.approx(eng.kinetic_energy(), rel=1e-10)
+        scale = np.r_[np.full(3, np.abs(m * np.cross(raw.pos, raw.vel)).sum()), np.full(3, np.abs(m * raw.acc).sum()),
+                      np.abs(m[:, 0] * np.einsum("ij,ij->i", raw.pos, raw.acc)).sum()]
+        assert np.all(np.abs(cols[6:13] - want) <= 1e-10 * scale)
+
+
 def test_n0_writes_density_pass_like_pkdgrav3(tmp_path, monkeypatch, thesis_dir):
     """The thesis's relaxation file, run with -n 0 on its own IC, as the thesis pipeline does."""
     monkeypatch.chdir(tmp_path)

@@ -67,6 +67,9 @@ class Totals(TypedDict):
     kinetic: float
     thermal: float
     momentum: list[float]
+    angular_momentum: list[float]   # sum m (r x v)
+    force: list[float]              # sum m a
+    virial: float                   # sum m (r . a)
 
 
 class StepStats(TypedDict):
@@ -83,6 +86,9 @@ class StepStats(TypedDict):
     kinetic: float
     thermal: float
     momentum: list[float]
+    angular_momentum: list[float]
+    force: list[float]
+    virial: float
 
 
 class Simulation:
@@ -105,7 +111,7 @@ class Simulation:
     def set_vel(self, vel: npt.ArrayLike) -> None:
         """New velocities (N, 3), internal order."""
     def totals(self) -> Totals:
-        """Kinetic and thermal energy and momentum, summed in fixed chunks (the same bits on any thread count)."""
+        """Kinetic and thermal energy, momentum, angular momentum, force and virial, summed in fixed chunks (the same bits on any thread count)."""
     def restore(self, time: float, steps: int) -> None:
         """After a checkpoint's arrays were copied back into the views: the time and the steps done."""
     def force_plan_unordered_conflicts(self) -> int:

@@ -72,6 +72,9 @@ class StepRecord:
     thermal: float = 0.0
     total: float = 0.0
     momentum: list = field(default_factory=list)
+    angular_momentum: list = field(default_factory=list)  # sum m (r x v)
+    force: list = field(default_factory=list)             # sum m a
+    virial: float = 0.0                                   # sum m (r . a)
     wall_seconds: float = 0.0
     # Seconds of the step by engine phase: cells (builds and the re-sort), marking
     # (whose density a partial substep needs), density, forces, integrate (the rest).
@@ -151,11 +154,12 @@ class Engine:
         """A copy of one particle array (pos, vel, rho, fball, u, ...) in input order."""
         return np.array(getattr(self.raw, name)[self._inverse()])
 
-    def state(self) -> dict:
-        """Copies of every particle array in input order, plus ``time``."""
+    STATE_ARRAYS = ("pos", "vel", "acc", "mass", "u", "rho", "fball", "omega", "pressure", "sound",
+                    "divv", "curlv", "rung")
+
+    def state(self, names=STATE_ARRAYS) -> dict:
+        """Copies of these particle arrays (default: every one) in input order, plus ``time``."""
         inv = self._inverse()
-        names = ("pos", "vel", "acc", "mass", "u", "rho", "fball", "omega", "pressure", "sound",
-                 "divv", "curlv", "rung")
         out = {name: np.array(getattr(self.raw, name)[inv]) for name in names}
         out["time"] = self.raw.time
         return out

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..io import atomic, files, gasoline, params as params_mod, tipsy
 from . import outputs, parameters
-from .core import Engine, EngineConfig, StepInterrupted
+from .core import Engine, EngineConfig, StepInterrupted, StepRecord
 from ..errors import UserError
 from ..io.units import Units
 
@@ -149,7 +149,7 @@ def load_initial_conditions(path: Path, s: RunSettings):
 
 def snapshot_of(eng: Engine, s: RunSettings, template: tipsy.Snapshot | None = None) -> tipsy.Snapshot:
     """The engine state as a Tipsy snapshot, in input order (pkdgrav3's meaning of each field)."""
-    st = eng.state()
+    st = eng.state(("mass", "pos", "vel", "rho", "u", "fball"))
     temp = s.units.T_from_u(st["u"], s.gamma, s.mu)
     metals = template.gas["metals"] if template is not None else None
     return tipsy.gas_snapshot(st["time"], st["mass"], st["pos"], st["vel"], rho=st["rho"], temp=temp,
@@ -157,16 +157,15 @@ def snapshot_of(eng: Engine, s: RunSettings, template: tipsy.Snapshot | None = N
                               byteorder="big" if s.big_endian else "little")
 
 
-def log_line(eng: Engine, seconds: float) -> str:
-    """pkdgrav3's 14 log columns. As in pkdgrav3's NewSPH, E = T (Eth = 0, U = 0 without gravity)."""
-    raw = eng.raw
-    m = raw.mass[:, None]
-    r, v, a = raw.pos, raw.vel, raw.acc
-    kinetic = eng.kinetic_energy()
-    L = (m * np.cross(r, v)).sum(axis=0)
-    F = (m * a).sum(axis=0)
-    W = float(np.sum(m[:, 0] * np.einsum("ij,ij->i", r, a)))
-    cols = [eng.time, 0.0, kinetic, kinetic, 0.0, 0.0, *L, *F, W]
+def log_line(eng: Engine, seconds: float, rec: StepRecord | None = None) -> str:
+    """pkdgrav3's 14 log columns. As in pkdgrav3's NewSPH, E = T (Eth = 0, U = 0 without gravity).
+
+    The sums are the engine's, of the step just taken (``rec``) or of the state now: a
+    pass over the particles in numpy cost a 128^3 run 0.3 s a step.
+    """
+    t = asdict(rec) if rec is not None else eng.raw.totals()
+    kinetic = t["kinetic"]
+    cols = [eng.time, 0.0, kinetic, kinetic, 0.0, 0.0, *t["angular_momentum"], *t["force"], t["virial"]]
     return " ".join(f"{x:.10e}" for x in cols) + f" {int(seconds)}"
 
 
@@ -377,7 +376,7 @@ def _run_locked(s: RunSettings, restart: bool, say, stop: _StopRequest, writes, 
             records.append(rec)
             steps_log.write(json.dumps(asdict(rec)) + "\n")
             if step % s.log_interval == 0:
-                log.write(log_line(eng, rec.wall_seconds) + "\n")
+                log.write(log_line(eng, rec.wall_seconds, rec) + "\n")
             if s.out_interval > 0 and writes(step):
                 write_snapshot(step)
             if steps is not None:
