@@ -38,15 +38,18 @@ import scenes  # noqa: E402
 
 # Goals of the performance issue, and the figures published there for other codes.
 GOALS = {
-    "sod3d_us_1thread": 5.0,        # <= us per particle update, 3D tube ~48 neighbours, 1 thread
+    "sod3d_us_1thread": 1.5,        # <= us per particle update, 3D tube ~48 neighbours, 1 thread
+    "sod3d_vs_swift": 0.5,          # <= sphtest's CPU us/update over SWIFT's, same IC (code_peers.py)
     "sod3d_speedup_2threads": 1.8,  # >= 1-thread time / 2-thread time
     "sod3d_speedup_busy_core": 1.1,  # >= the same beside a busy loop pinned to one core
     "sod3d_vs_pysph": 15.0,         # >= PySPH us/particle-step / sphtest us/update, same IC, same run
     "sod1d_us": 0.9,                # <= us per particle update, 1D Sod 800 + 100
     "on_flatness": 0.30,            # cost per update from 16^3 to 64^3 within 30 %
+    "blast128_bytes": 600,          # <= the engine's bytes per particle on the thesis's 128^3 blast
 }
 REFERENCE = {
     "SWIFT": {"sod3d_us_1thread": 6.0, "sod3d_us_2threads": 3.3, "sod1d_us": 0.9},
+    "loops": {"sod3d_us_1thread": "1.1-1.3"},  # the density and force loops alone (a microbenchmark)
     "PySPH 1.0b2": {"sod3d_us_per_particle_step": 82.0, "sod1d_us_per_particle_step": 3.4,
                     "sod1d_particles": 720},
 }
@@ -164,12 +167,14 @@ def round_ratios(alternated, prefix: str, threads_a: int, threads_b: int, busy_c
     return [x / y for x, y in zip(a["per_round"], b["per_round"])] if a and b else []
 
 
-def evaluate_goals(rows, peers=None, alternated=(), process_pairs=()) -> list:
+def evaluate_goals(rows, peers=None, alternated=(), process_pairs=(), memory=None, code_table=None) -> list:
     """The issue's goals beside what was measured: {goal, target, measured, met}.
 
     ``alternated``: rows of ``measure_alternated``; where given, the ratio goals
     (2-thread speed-up, O(N)) are taken within its rounds. ``process_pairs``: rows of
-    ``tube_process_pairs``, whose ratios the speed-up's reference also gives.
+    ``tube_process_pairs``, whose ratios the speed-up's reference also gives. ``memory``:
+    ``blast_memory``'s result (None: not measured, ``--quick``). ``code_table``: the peer
+    table (``code_peers``; None: no SWIFT goal).
     """
     out = []
     s1, s2 = find(rows, "sod3d-", 1), find(rows, "sod3d-", 2)
@@ -177,7 +182,8 @@ def evaluate_goals(rows, peers=None, alternated=(), process_pairs=()) -> list:
     us2 = _median(s2, "us_per_update")
     out.append({"goal": "3D Sod tube (18432, nSmooth 48), us/update, 1 thread", "target": f"<= {GOALS['sod3d_us_1thread']}",
                 "measured": us1, "met": None if us1 is None else us1 <= GOALS["sod3d_us_1thread"],
-                "reference": f"SWIFT {REFERENCE['SWIFT']['sod3d_us_1thread']}"})
+                "reference": f"SWIFT {REFERENCE['SWIFT']['sod3d_us_1thread']}; the loops alone "
+                             f"{REFERENCE['loops']['sod3d_us_1thread']}"})
     separate = us1 / us2 if us1 and us2 else None
     # The ratio within each round of the alternated windows (the host's drift cancels);
     # the separate processes' ratio only where there was no alternated run.
@@ -249,7 +255,50 @@ def evaluate_goals(rows, peers=None, alternated=(), process_pairs=()) -> list:
                 "target": f"<= {GOALS['on_flatness']:.0%}", "measured": flat,
                 "met": None if flat is None else flat <= GOALS["on_flatness"],
                 "reference": how + ", ".join(f"{k}^3: {v:.2f} us" for k, v in costs.items()) + large})
+    if code_table is not None:
+        out.append(swift_goal(code_table))
+    if memory is not None:
+        bpp = memory.get("engine_bytes_per_particle")
+        out.append({"goal": "thesis's 128^3 blast: the engine's bytes per particle", "target": f"<= {GOALS['blast128_bytes']}",
+                    "measured": bpp, "met": None if bpp is None else bpp <= GOALS["blast128_bytes"],
+                    "reference": f"RSS after {memory.get('steps')} steps less before the engine, "
+                                 f"peak {memory.get('peak_rss_bytes', 0) / 2**30:.2f} GiB (`sedov_thesis.py`)"})
     return out
+
+
+def code_peers(path: Path = HERE / "results" / "code_peers.json") -> dict | None:
+    """The peer table's run (`code_peers.py`), if there is one."""
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def swift_goal(table: dict | None) -> dict:
+    """sphtest's CPU us/update on the 3D tube over the fastest SWIFT scheme's, from the peer table."""
+    goal = {"goal": "3D Sod tube, sphtest's CPU us/update over SWIFT's (same IC, t = 0.6, 1 thread)",
+            "target": f"<= {GOALS['sod3d_vs_swift']}", "measured": None, "met": None,
+            "reference": "no `results/code_peers.json`: run `code_peers.py`"}
+    rows = [r for r in (table or {}).get("rows", []) if r.get("scene") == "sod-3d" and r.get("cpu_us_per_update")]
+    ours = next((r for r in rows if r["code"] == "sphtest"), None)
+    swift = sorted((r for r in rows if r["code"].startswith("swift")), key=lambda r: r["cpu_us_per_update"])
+    if ours and swift:
+        ratio = ours["cpu_us_per_update"] / swift[0]["cpu_us_per_update"]
+        date = (table.get("meta") or {}).get("date", "")
+        goal.update(measured=ratio, met=ratio <= GOALS["sod3d_vs_swift"],
+                    reference=f"`code_peers.py` {date}: sphtest {ours['cpu_us_per_update']:.2f} us, "
+                              + ", ".join(f"{r['code']} {r['cpu_us_per_update']:.2f}" for r in swift))
+    return goal
+
+
+def blast_memory(steps: int = 2, timeout: float = 1800) -> dict:
+    """``sedov_thesis.py`` for a few steps in its own process: the engine's bytes per particle."""
+    proc = subprocess.run([sys.executable, str(HERE / "sedov_thesis.py"), "--steps", str(steps), "--json", "-"],
+                          capture_output=True, text=True, timeout=timeout, env=et.child_env())
+    if proc.returncode != 0:
+        return {"error": proc.stderr.strip().splitlines()[-1:] or ["failed"]}
+    out = json.loads(proc.stdout)
+    return {k: out.get(k) for k in ("engine_bytes_per_particle", "peak_rss_bytes", "steps", "n")}
 
 
 # -- Markdown -----------------------------------------------------------------------------------
@@ -379,7 +428,11 @@ def main(argv=None):
         import peers as peers_mod
         peers = peers_mod.run(quick=args.quick, python=args.pysph_python)
         result["peers"] = peers
-    result["goals"] = evaluate_goals(rows, peers, alternated, process_pairs)
+    if not args.quick:
+        result["memory"] = blast_memory()
+        print(f"memory: {result['memory']}", file=sys.stderr)
+    result["goals"] = evaluate_goals(rows, peers, alternated, process_pairs, result.get("memory"),
+                                     code_peers() or {})
     result["load_end"] = et.load_average()
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)

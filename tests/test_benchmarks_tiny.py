@@ -130,12 +130,26 @@ def test_goals_compute_speedup_flatness_and_verdicts():
             _row("lattice-64^3-ns32", 1, 7.0)]
     peer = {"scenes": [{"scene_kind": "sod3d", "ratio": 12.0}]}
     tube, speedup, vs_pysph, one_d, flat = run_all.evaluate_goals(rows, peer)
-    assert tube["measured"] == 4.0 and tube["met"] is True
+    assert tube["measured"] == 4.0 and tube["met"] is False  # the goal: 1.5
     assert speedup["measured"] == pytest.approx(1.6) and speedup["met"] is False
     assert vs_pysph["measured"] == 12.0 and vs_pysph["met"] is False
     assert one_d["measured"] == 1.0 and one_d["met"] is False
     assert flat["measured"] == pytest.approx(0.4) and flat["met"] is False
     assert "32^3 to 64^3: +17%" in flat["reference"]  # 7.0 / 6.0 - 1
+
+
+def test_swift_and_memory_goals_from_the_peer_table_and_the_blast():
+    table = {"meta": {"date": "2026-12-22"}, "rows": [
+        {"scene": "sod-3d", "code": "sphtest", "cpu_us_per_update": 2.6},
+        {"scene": "sod-3d", "code": "swift sphenix", "cpu_us_per_update": 7.6},
+        {"scene": "sod-3d", "code": "swift minimal", "cpu_us_per_update": 6.0},
+        {"scene": "sod-1d", "code": "swift minimal", "cpu_us_per_update": 0.1}]}
+    memory = {"engine_bytes_per_particle": 939.0, "peak_rss_bytes": 2.5 * 2**30, "steps": 2}
+    *_, swift, blast = run_all.evaluate_goals([], None, memory=memory, code_table=table)
+    assert swift["measured"] == pytest.approx(2.6 / 6.0) and swift["met"] is True  # the faster SWIFT scheme
+    assert "swift minimal 6.00, swift sphenix 7.60" in swift["reference"]
+    assert blast["measured"] == 939.0 and blast["met"] is False and "peak 2.50 GiB" in blast["reference"]
+    assert run_all.swift_goal({})["measured"] is None  # no table: not measured, not failed
 
 
 def _alt(scene, threads, n, per_round):
