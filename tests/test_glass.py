@@ -239,3 +239,29 @@ def test_box_inferred_from_the_extent_as_pkdgrav3_users_lay_it_out(thesis_dir):
     assert source == "particle extent" and glass.box == THESIS_BOX
     with pytest.raises(UserError, match="disagrees with the box 1,0.125,0.125"):
         G.read_glass(thesis_dir / "sod_ic_grid_isentrope_right.tipsy", box=(1.0, 0.25, 0.25))
+
+
+def test_two_glasses_relaxed_at_once_are_the_ones_relaxed_in_turn(tmp_path, monkeypatch):
+    """A tube's two one-thread glasses relax side by side (a core each), to the same bits."""
+    from concurrent import futures
+
+    from sphtest.problems import common
+
+    specs = [{"shape": (16, 16), "box": (1.0, 1.0), "seed": 0}, {"shape": (16, 8), "box": (1.0, 0.5), "seed": 1}]
+    options = {"steps": 12}
+    pools = []
+    real_pool = futures.ThreadPoolExecutor
+
+    def counting_pool(*args, **kwargs):
+        pools.append(kwargs.get("max_workers"))
+        return real_pool(*args, **kwargs)
+
+    monkeypatch.setattr(futures, "ThreadPoolExecutor", counting_pool)
+    monkeypatch.setattr("sphtest.engine.threads.available_cores", lambda: 2)
+    together = common.glass_blocks(specs, cache=tmp_path / "a", glass_options=options)
+    assert pools == [2]
+    in_turn = common.glass_blocks(specs, cache=tmp_path / "b", glass_options=dict(options, threads=1))
+    assert pools == [2]  # an explicit thread count: one after the other
+    for a, b in zip(together, in_turn):
+        assert a.pos.shape == b.pos.shape and np.array_equal(a.pos, b.pos)
+    assert together[0].pos.shape == (256, 2) and together[1].pos.shape == (128, 2)

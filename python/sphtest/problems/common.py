@@ -134,6 +134,34 @@ def glass_block(shape, box, *, seed: int = 0, cache=None, gamma: float = 5 / 3, 
     return Block(np.asarray(glass.pos, dtype=np.float64), tuple(glass.box), dim, glass.recipe, False)
 
 
+def glass_blocks(specs, *, cache=None, gamma: float = 5 / 3, glass_options: dict | None = None) -> tuple:
+    """``glass_block(**spec)`` for each spec (shape, box, seed, min_reps), the glasses to relax
+    relaxed at once, one per core, when each engine takes one thread by itself.
+
+    A base glass below ``MIN_PARTICLES_PER_THREAD`` x 2 particles runs on one thread, so
+    relaxing the two glasses of a tube one after the other leaves a core idle (the
+    thesis's tube: two 16^3 glasses, 35 s each). With a progress display (a bar per
+    glass) or an explicit thread count they go one after the other.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    from ..engine.threads import MIN_PARTICLES_PER_THREAD, available_cores
+
+    def build(spec):
+        return glass_block(spec["shape"], spec["box"], seed=spec.get("seed", 0), cache=cache, gamma=gamma,
+                           min_reps=spec.get("min_reps"), glass_options=glass_options)
+
+    options = glass_options or {}
+    side = int(options.get("tile_side", MAX_GLASS_SIDE))
+    one_thread = all(math.prod(s // r for s, r in zip(spec["shape"], tile_reps(spec["shape"], spec.get("min_reps"), side)))
+                     < 2 * MIN_PARTICLES_PER_THREAD for spec in specs)
+    workers = min(len(specs), available_cores())
+    if workers < 2 or not one_thread or options.get("progress") or options.get("threads"):
+        return tuple(build(spec) for spec in specs)
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        return tuple(pool.map(build, specs))
+
+
 def check_block(block, shape, box, what: str) -> None:
     """Refuse a glass that does not fit the layout: wrong dimension, count or box."""
     pos = np.asarray(block.pos)

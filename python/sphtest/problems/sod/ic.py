@@ -190,9 +190,9 @@ def make_blocks(layout: SodLayout, *, seed: int = 0, cache=None, gamma: float = 
     if layout.dim == 1:
         return (common.lattice_block(layout.left.shape, layout.left.box),
                 common.lattice_block(layout.right.shape, layout.right.box))
-    return tuple(common.glass_block(b.shape, b.box, seed=seed + k, cache=cache, gamma=gamma,
-                                    min_reps=b.min_reps, glass_options=glass_options)
-                 for k, b in enumerate((layout.left, layout.right)))
+    specs = [{"shape": b.shape, "box": b.box, "seed": seed + k, "min_reps": b.min_reps}
+             for k, b in enumerate((layout.left, layout.right))]
+    return common.glass_blocks(specs, cache=cache, gamma=gamma, glass_options=glass_options)
 
 
 def sod_from_blocks(layout: SodLayout, left_block, right_block, *, units: Units | None = None,

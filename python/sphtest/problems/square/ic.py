@@ -93,10 +93,9 @@ def inside_square(pos, centre=(0.0, 0.0), box=(1.0, 1.0), half_side: float = HAL
 
 def make_blocks(layout: SquareLayout, *, seed: int = 0, cache=None, glass_options: dict | None = None):
     """The gas glass (N x N in the unit box) and the square's (N x N in a 1/2 x 1/2 box)."""
-    return (common.glass_block(layout.gas_shape, layout.box, seed=seed, cache=cache, gamma=GAMMA,
-                               glass_options=glass_options),
-            common.glass_block(layout.gas_shape, layout.square_box, seed=seed + 1, cache=cache, gamma=GAMMA,
-                               glass_options=glass_options))
+    specs = [{"shape": layout.gas_shape, "box": layout.box, "seed": seed},
+             {"shape": layout.gas_shape, "box": layout.square_box, "seed": seed + 1}]
+    return common.glass_blocks(specs, cache=cache, gamma=GAMMA, glass_options=glass_options)
 
 
 def square_from_blocks(layout: SquareLayout, gas_block, square_block, *, moving: bool = False,
