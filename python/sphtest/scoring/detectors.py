@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..engine.threads import thread_ceiling
+
 # Sub-arrays of this many particles when assigning particles to direction cones.
 _CHUNK = 1 << 18
 
@@ -268,7 +270,7 @@ def pairing(pos, box, dim=None, fball=None, spacing=None, fraction: float = 0.4,
     # Sliding-midpoint splits: the same exact nearest neighbours, built 4x faster than
     # median splits (1.25 s against 0.32 s for 128^3 particles; the query 15 % faster).
     tree = cKDTree(x, boxsize=box if periodic else None, balanced_tree=False, compact_nodes=False)
-    dist, _ = tree.query(x, k=2)
+    dist, _ = tree.query(x, k=2, workers=thread_ceiling())  # as many threads as an engine would take
     nn = dist[:, 1]
     if spacing is None:
         spacing = (float(np.prod(box)) / len(x)) ** (1.0 / dim)
