@@ -254,7 +254,7 @@ void Simulation::restore_and_throw(const std::string& msg) {
 }
 
 void Simulation::restore_saved() {
-  if (saved_.size() == p_.size()) {
+  if (saved_valid_ && saved_.size() == p_.size()) {
     // Same sizes, so every array is copied into its existing buffer: numpy views stay valid.
     p_ = saved_;
     drift_.clear();  // the start of the step: nothing owed
@@ -478,15 +478,21 @@ StepStats Simulation::step(double dDelta) {
   // A first force pass needs every particle's list current (not so after set_u or
   // set_vel following a partial substep, or after a restore).
   if (!density_ready_ || (!forces_ready_ && !nb_.gather_valid)) compute_density();
-  saved_.copy_from(p_);
-  saved_time_ = time_;
   const int64_t d0 = density_interactions, f0 = force_interactions, u0 = particle_updates;
   if (!forces_ready_) {
+    // A fault in this pass leaves the state as it is (the pass writes only its
+    // outputs, and forces_ready_ stays false): the last step's saved start is no
+    // longer this state.
+    saved_valid_ = false;
     renumber_lists();
     p_.set_all_active();
     force_pass("initial forces");
     forces_ready_ = true;
   }
+  // Saved with its forces, so that a restored state is one a step starts from.
+  saved_.copy_from(p_);
+  saved_valid_ = true;
+  saved_time_ = time_;
   // Rungs from the criteria at the synchronised start, then the neighbour limiter:
   // found at the end of the last step when nothing changed since.
   if (next_rung_ready_ && next_rung_delta_ == dDelta) {

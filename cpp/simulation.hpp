@@ -115,6 +115,7 @@ class Simulation {
   IdealGas eos_;
   Particles p_;
   Particles saved_;  // the state at the start of the base step (guards restore it)
+  bool saved_valid_ = false;  // saved_ is the current step's start
   NeighbourLists nb_;
   ForceScratch force_scratch_;
   CellList cells_;

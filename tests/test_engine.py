@@ -336,6 +336,20 @@ def test_a_step_stopped_between_substeps_is_undone_and_then_runs_as_if_never_sto
         assert np.array_equal(a.get(name), b.get(name)), name
 
 
+def test_the_first_step_stopped_and_run_again_is_the_step_never_stopped():
+    """The first step computes the initial forces before its first substep: its saved
+    start holds them, so running it again after a stop starts from them."""
+    a, b = tube_engine(), tube_engine()
+    polls = []
+    with pytest.raises(StepInterrupted, match="step 1 interrupted after 1 substeps"):
+        a.step(0.01, stop=lambda: polls.append(1) or len(polls) >= 3)
+    assert a.raw.steps_done == 0 and a.time == b.time
+    a.step(0.01)
+    b.step(0.01)
+    for name in STATE:
+        assert np.array_equal(a.get(name), b.get(name)), name
+
+
 def test_ctrl_c_inside_a_step_raises_keyboard_interrupt_with_the_step_undone():
     eng = tube_engine()
     eng.step(0.01)
