@@ -106,12 +106,12 @@ def test_budget_from_the_builtin_run_of_the_same_case(tmp_path):
 def test_another_codes_run_shows_its_code_and_budget_not_step_records(tmp_path):
     import time
 
-    from sphtest.workflows import suite
+    from sphtest.workflows import suite_chain
 
     started = time.monotonic() - 390.4
     argv = ["run", "sim.par", "--quiet", "--code", "pkdgrav3", "--budget", "589", "--stall", "300"]
-    assert suite._stage_text("run", tmp_path, started, argv) == "run on pkdgrav3, 390 s of its 589 s budget"
-    assert suite._stage_text("run", tmp_path, started, argv[:5]) == "run on pkdgrav3, 390 s"
-    (tmp_path / f"{suite.IC_PREFIX}.steps.jsonl").write_text("{}\n{}\n")  # the built-in engine's records
-    assert suite._stage_text("run", tmp_path, started, ["run", "sim.par"]) == "run 2 steps, 390 s"
-    assert suite._stage_text("run", tmp_path, started, ["run", "--code", "builtin"]) == "run 2 steps, 390 s"
+    assert suite_chain._stage_text("run", tmp_path, started, argv) == "run on pkdgrav3, 390 s of its 589 s budget"
+    assert suite_chain._stage_text("run", tmp_path, started, argv[:5]) == "run on pkdgrav3, 390 s"
+    (tmp_path / f"{suite_chain.IC_PREFIX}.steps.jsonl").write_text("{}\n{}\n")  # the built-in engine's records
+    assert suite_chain._stage_text("run", tmp_path, started, ["run", "sim.par"]) == "run 2 steps, 390 s"
+    assert suite_chain._stage_text("run", tmp_path, started, ["run", "--code", "builtin"]) == "run 2 steps, 390 s"

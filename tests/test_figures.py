@@ -13,7 +13,7 @@ from sphtest.problems.sedov import figures as sedov_figures
 from sphtest.problems.sod import figures as sod_figures
 from sphtest.problems.sod.analytic import sod_profile
 from sphtest.scoring import plots, score
-from sphtest.workflows import suite
+from sphtest.workflows import suite_report
 
 from synthetic_snapshots import sedov_scene, sedov_snapshot, sod_scene, sod_snapshot
 
@@ -115,7 +115,7 @@ def test_suite_page_has_one_column_for_all_bounds_and_full_size_figures(tmp_path
     Image.new("RGB", (1500, 900), "white").save(tmp_path / "a" / "figures" / "sim.00010.png")
     summary = {"suite": "s", "description": "d", "verdict": "fail", "wall_seconds": 2.0, "engine": "sphtest",
                "cases": records, "orders": []}
-    page = suite.write_index(tmp_path, summary, "table").read_text()
+    page = suite_report.write_index(tmp_path, summary, "table").read_text()
     head = page[page.index("<h2"):page.index("</table>")]
     assert head.count("<th>") <= 8  # the same columns whatever the bounds: the table fits the page
     assert "FAIL metric_12 = 1.2 (max 1)" in page

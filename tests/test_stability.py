@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import pytest
 
-from sphtest.workflows import stability, suite
+from sphtest.workflows import stability, suite, suite_cases, suite_chain
 from sphtest.workflows.stability_report import RECORD_KEYS
 from sphtest.errors import UserError
 
@@ -126,8 +126,8 @@ def test_random_ic_noisier_and_worse_sod_than_glass(tmp_path, glass_cache):
 
 def run_suite(out, cases):
     """The built-in stability suite, as `sphtest suite stability --case ...` runs it."""
-    options = suite.ChainOptions(cache=str(out.parent / "cache"), threads=1, quiet=True)
-    return suite.run_suite(suite.load_suite("stability"), out, options, only=cases)
+    options = suite_chain.ChainOptions(cache=str(out.parent / "cache"), threads=1, quiet=True)
+    return suite.run_suite(suite_cases.load_suite("stability"), out, options, only=cases)
 
 
 def test_reports_hold_every_record_and_wrong_expectation_fails_the_suite(tmp_path, monkeypatch):
@@ -160,11 +160,11 @@ def test_unknown_case_is_one_line_error_listing_the_cases(tmp_path):
     path = tmp_path / "mine.toml"
     path.write_text('[suite]\nkind = "stability"\n[[case]]\nname = "sod-cubed"\n')
     with pytest.raises(UserError, match="mine.toml: \\[\\[case\\]\\] #1.name: 'sod-cubed' is not a stability case"):
-        suite.load_suite(str(path))
+        suite_cases.load_suite(str(path))
     path.write_text('[suite]\nkind = "stability"\n[[case]]\nname = "max-rung"\nset = { nSteps = 1 }\n')
     with pytest.raises(UserError, match="unknown key 'set'; expected only name"):
-        suite.load_suite(str(path))
-    assert [c.name for c in suite.load_suite("stability").cases] == list(stability.CASE_NAMES)
+        suite_cases.load_suite(str(path))
+    assert [c.name for c in suite_cases.load_suite("stability").cases] == list(stability.CASE_NAMES)
 
 
 def test_suite_stability_cli_runs_one_case_and_writes_json(tmp_path):

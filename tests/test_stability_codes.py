@@ -75,7 +75,7 @@ def test_the_settings_telling_variants_apart():
 
 
 def test_binary_paths_are_made_absolute_but_symlinks_kept(tmp_path, monkeypatch):
-    from sphtest.workflows.suite import ChainOptions
+    from sphtest.workflows.suite_chain import ChainOptions
 
     target = fake_code(tmp_path / "real", "swift", "swift-1d", SWIFT_1D_MINIMAL)
     (tmp_path / "bin").mkdir()

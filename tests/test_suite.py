@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from conftest import sphtest_env
 
-from sphtest.workflows import suite, suite_figures
+from sphtest.workflows import suite, suite_cases, suite_chain, suite_figures, suite_report, suite_stages
 from sphtest.errors import UserError
 
 def _env():
@@ -23,9 +23,9 @@ def _write(tmp_path, text, name="s.toml"):
 
 
 def test_builtin_suites_load_with_bounds_on_every_case():
-    names = suite.builtin_suites()
+    names = suite_cases.builtin_suites()
     assert {"smoke", "thesis", "convergence"} <= set(names)
-    smoke = suite.load_suite("smoke")
+    smoke = suite_cases.load_suite("smoke")
     kinds = {(c.ic or {}).get("test", "glass") for c in smoke.cases}
     dims = {c.name.split("-")[-1] for c in smoke.cases}
     assert kinds == {"glass", "sod", "sedov", "square", "gresho", "noh", "kh"} and {"1d", "2d", "3d"} <= dims
@@ -33,7 +33,7 @@ def test_builtin_suites_load_with_bounds_on_every_case():
 
 
 def test_ladder_expands_into_one_case_per_resolution(tmp_path):
-    s = suite.load_suite(str(_write(tmp_path, """
+    s = suite_cases.load_suite(str(_write(tmp_path, """
         [[case]]
         name = "l"
         ic = { test = "sod", preset = "ladder-1d" }
@@ -66,7 +66,7 @@ def test_ladder_order_is_fitted_to_the_size_of_a_signed_error():
 def test_bad_suite_files_give_one_line_naming_the_place(tmp_path, body, words):
     path = _write(tmp_path, body)
     with pytest.raises(UserError) as err:
-        suite.load_suite(str(path))
+        suite_cases.load_suite(str(path))
     assert words in str(err.value) and str(path) in str(err.value) and "\n" not in str(err.value)
 
 
@@ -79,23 +79,23 @@ def test_a_case_judges_an_unmeasurable_metric_as_compare_does_not_judged():
                {"snapshot": "sim.00020", "metrics": {"L1_rho": 0.01, "shock_width": 2.0, "v_noise": None},
                 "details": {"unmeasurable": {}}, "verdict": "pass", "failed": [], "bounds": {}}]
     bounds = {"L1_rho": 0.02, "shock_width": 4.0, "v_noise": 0.1}
-    failures, not_judged = suite.judge_records(records, bounds)
+    failures, not_judged = suite_chain.judge_records(records, bounds)
     assert [(f["metric"], f["snapshot"]) for f in failures] == [("L1_rho", "sim.00010"), ("v_noise", "sim.00010"),
                                                                 ("v_noise", "sim.00020")]
     assert not_judged == [{"metric": "shock_width", "max": 4.0, "reason": "no post-shock plateau yet",
                            "snapshot": "sim.00010"}]
     # With preset_bounds compare's own verdicts count too (the metrics the case does not bound).
-    failures, _ = suite.judge_records(records, bounds, preset_bounds=True)
+    failures, _ = suite_chain.judge_records(records, bounds, preset_bounds=True)
     assert ("L1_P", "sim.00010") in [(f["metric"], f["snapshot"]) for f in failures]
 
 
 def test_run_stage_measures_the_childs_own_cpu_and_memory(tmp_path):
     # 0.3 s of busy CPU and a ~60 MB buffer in the child; the parent's own work does not count
     code = "import time\nb = bytearray(60 * 2**20)\nt = time.process_time()\nwhile time.process_time() - t < 0.3: pass"
-    res = suite.run_stage("busy", [sys.executable, "-c", code], tmp_path, tmp_path / "logs")
+    res = suite_stages.run_stage("busy", [sys.executable, "-c", code], tmp_path, tmp_path / "logs")
     assert res.ok and res.cpu_seconds >= 0.29 and res.wall_seconds >= res.cpu_seconds * 0.9
     assert 60 <= res.max_rss_mb < 400
-    bad = suite.run_stage("bad", [sys.executable, "-c", "import sys; print('first'); sys.exit('it broke here')"],
+    bad = suite_stages.run_stage("bad", [sys.executable, "-c", "import sys; print('first'); sys.exit('it broke here')"],
                           tmp_path, tmp_path / "logs")
     assert bad.returncode == 1 and bad.error == "bad: exit 1: it broke here"
     assert (tmp_path / "logs" / "bad.out").read_text() == "first\n"
@@ -107,19 +107,19 @@ def test_cached_build_runs_a_recipe_once(tmp_path):
     def build(folder):
         calls.append(folder)
         (folder / "x.txt").write_text("made")
-        return suite.StageResult("make", [], 0, 0.1, 0.1, 1.0)
+        return suite_stages.StageResult("make", [], 0, 0.1, 0.1, 1.0)
 
     for case in ("c1", "c2"):
         (tmp_path / case / "logs").mkdir(parents=True)
-        suite.cached_build(tmp_path / "cache", "k", {"n": 1}, ["x.txt"], build, tmp_path / case)
+        suite_stages.cached_build(tmp_path / "cache", "k", {"n": 1}, ["x.txt"], build, tmp_path / case)
         assert (tmp_path / case / "x.txt").read_text() == "made"
     assert len(calls) == 1
-    suite.cached_build(tmp_path / "cache", "k", {"n": 2}, ["x.txt"], build, tmp_path / "c1")
+    suite_stages.cached_build(tmp_path / "cache", "k", {"n": 2}, ["x.txt"], build, tmp_path / "c1")
     assert len(calls) == 2  # another recipe, another build
 
     def broken(folder):
-        return suite.StageResult("make", [], 3, 0.1, 0.1, 1.0, error="make: exit 3: no")
-    hit, res = suite.cached_build(tmp_path / "cache", "k", {"n": 3}, ["x.txt"], broken, tmp_path / "c1")
+        return suite_stages.StageResult("make", [], 3, 0.1, 0.1, 1.0, error="make: exit 3: no")
+    hit, res = suite_stages.cached_build(tmp_path / "cache", "k", {"n": 3}, ["x.txt"], broken, tmp_path / "c1")
     assert not hit and res.error == "make: exit 3: no"
     entries = [p for p in (tmp_path / "cache" / "k").iterdir() if p.is_dir()]
     assert len(entries) == 2  # the two good recipes; nothing half-made left by the broken one
@@ -197,15 +197,15 @@ def test_builtin_name_wins_over_a_folder_of_that_name(tmp_path, monkeypatch):
     """`sphtest suite smoke` where an earlier run left a folder called smoke."""
     monkeypatch.chdir(tmp_path)
     (tmp_path / "smoke").mkdir()
-    assert suite.resolve_suite_path("smoke").name == "smoke.toml"
-    assert suite.resolve_suite_path("smoke").is_file()
+    assert suite_cases.resolve_suite_path("smoke").name == "smoke.toml"
+    assert suite_cases.resolve_suite_path("smoke").is_file()
     own = tmp_path / "mine.toml"
     own.write_text("[suite]\nname = 'mine'\n")
-    assert suite.resolve_suite_path(str(own)) == own
-    with pytest.raises(suite.UserError, match="no such suite file"):
-        suite.resolve_suite_path("missing.toml")
-    with pytest.raises(suite.UserError, match="not a suite file or built-in suite"):
-        suite.resolve_suite_path("nonesuch")
+    assert suite_cases.resolve_suite_path(str(own)) == own
+    with pytest.raises(UserError, match="no such suite file"):
+        suite_cases.resolve_suite_path("missing.toml")
+    with pytest.raises(UserError, match="not a suite file or built-in suite"):
+        suite_cases.resolve_suite_path("nonesuch")
 
 
 def test_a_running_stage_shows_its_step_and_the_time_left(tmp_path):
@@ -214,11 +214,11 @@ def test_a_running_stage_shows_its_step_and_the_time_left(tmp_path):
     (tmp_path / "logs").mkdir()
     (tmp_path / "logs" / "check.out").write_text(json.dumps({"parameters": {"nSteps": 300}}))
     (tmp_path / "sim.steps.jsonl").write_text('{"step": 1}\n' * 7)
-    text = suite._stage_text("run", tmp_path, time.monotonic() - 70.0)
+    text = suite_chain._stage_text("run", tmp_path, time.monotonic() - 70.0)
     assert text.startswith("run 7/300 steps, 70 s, about 48 min 5") and text.endswith(" s left")
     (tmp_path / "sim.steps.jsonl").write_text('{"step": 1}\n' * 300)
-    assert suite._stage_text("run", tmp_path, time.monotonic() - 70.0) == "run 300/300 steps, 70 s"
-    assert suite._stage_text("ic", tmp_path, time.monotonic() - 5.0) == "ic, 5 s"
+    assert suite_chain._stage_text("run", tmp_path, time.monotonic() - 70.0) == "run 300/300 steps, 70 s"
+    assert suite_chain._stage_text("ic", tmp_path, time.monotonic() - 5.0) == "ic, 5 s"
 
 
 def _blast_records():
@@ -247,7 +247,7 @@ def test_a_figure_across_cases_plots_each_cases_snapshots_and_tables_them(tmp_pa
         cases = ["ball", "particle"]
         y = ["shock_radius", "shock_radius_exact"]
         """)
-    loaded = suite.load_suite(str(path))
+    loaded = suite_cases.load_suite(str(path))
     assert loaded.cases[0].reference.startswith("the thesis") and loaded.figures[0]["cases"] == ["ball", "particle"]
     rows = suite_figures.series(loaded.figures[0], _blast_records())
     assert [(r["case"], r["time"]) for r in rows][:4] == [("ball", 0.05), ("ball", 0.1), ("ball", 0.15),
@@ -256,7 +256,7 @@ def test_a_figure_across_cases_plots_each_cases_snapshots_and_tables_them(tmp_pa
     summary = {"suite": "t", "description": "", "verdict": "pass", "wall_seconds": 1.0, "engine": "sphtest",
                "cases": [dict(r, scene={}, verdict="pass", bounds={}, metrics={}, stages={}, files=[])
                          for r in _blast_records()], "orders": [], "figures": loaded.figures}
-    html = suite.write_index(tmp_path / "out", summary, "").read_text()
+    html = suite_report.write_index(tmp_path / "out", summary, "").read_text()
     assert (tmp_path / "out" / "figures" / "radius.png").stat().st_size > 1000
     assert "Across cases" in html and 'src="figures/radius.png"' in html and html.count("<tr") >= 2 + 6
     assert "Reference: the thesis: the radius matches perfectly" in html
@@ -273,7 +273,7 @@ def test_a_figure_of_a_case_the_suite_lacks_is_refused_in_one_line(tmp_path):
         y = ["shock_radius"]
         """)
     with pytest.raises(UserError, match=r"\[\[figure\]\] #1.cases: 'bal' is not a case of this suite"):
-        suite.load_suite(str(path))
+        suite_cases.load_suite(str(path))
     bad = _write(tmp_path, """
         [[case]]
         name = "ball"
@@ -281,4 +281,4 @@ def test_a_figure_of_a_case_the_suite_lacks_is_refused_in_one_line(tmp_path):
         reference = 3
         """, name="r.toml")
     with pytest.raises(UserError, match=r"reference: 3; expected a string"):
-        suite.load_suite(str(bad))
+        suite_cases.load_suite(str(bad))

@@ -11,7 +11,7 @@ import pytest
 from conftest import sphtest_env
 
 from sphtest.engine import Engine, EngineConfig, threads
-from sphtest.workflows import suite, sweep
+from sphtest.workflows import suite, suite_cases, suite_chain, sweep
 
 
 def _libgomp_settings(**env) -> str:
@@ -104,7 +104,7 @@ def test_suite_and_sweep_fit_their_jobs_to_the_cores(tmp_path, monkeypatch):
         threads = 3
         bounds = { L1_rho = 1.0 }
         """))
-    s = suite.load_suite(str(path))
+    s = suite_cases.load_suite(str(path))
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 2, 3}, raising=False)
     assert suite.jobs_and_threads(s, s.cases[:1]) == (2, 2)
     assert suite.jobs_and_threads(s, s.cases) == (1, 2)          # case b's 3 threads: one job at a time
@@ -128,14 +128,14 @@ def test_suite_and_sweep_fit_their_jobs_to_the_cores(tmp_path, monkeypatch):
 
 
 def test_a_suite_that_names_no_threads_lets_each_scene_pick_under_its_share(tmp_path):
-    case = suite.Case(name="a", ic={"test": "sod", "preset": "ci"})
-    ceiling = suite.ChainOptions(cache=str(tmp_path), threads=2, threads_ceiling=True)
-    run = suite.CaseRun(case, tmp_path / "a", ceiling)
+    case = suite_cases.Case(name="a", ic={"test": "sod", "preset": "ci"})
+    ceiling = suite_chain.ChainOptions(cache=str(tmp_path), threads=2, threads_ceiling=True)
+    run = suite_chain.CaseRun(case, tmp_path / "a", ceiling)
     assert (run.threads, run.thread_arg) == (2, 0)   # OMP_NUM_THREADS 2, --threads 0: by the particle count
-    exact = suite.ChainOptions(cache=str(tmp_path), threads=2)
-    assert suite.CaseRun(case, tmp_path / "b", exact).thread_arg == 2
-    own = suite.Case(name="c", ic={"test": "sod", "preset": "ci"}, threads=1)
-    assert suite.CaseRun(own, tmp_path / "c", ceiling).thread_arg == 1
+    exact = suite_chain.ChainOptions(cache=str(tmp_path), threads=2)
+    assert suite_chain.CaseRun(case, tmp_path / "b", exact).thread_arg == 2
+    own = suite_cases.Case(name="c", ic={"test": "sod", "preset": "ci"}, threads=1)
+    assert suite_chain.CaseRun(own, tmp_path / "c", ceiling).thread_arg == 1
 
 
 def test_a_suite_on_one_core_runs_one_job_on_one_thread(tmp_path):

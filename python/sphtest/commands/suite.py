@@ -98,15 +98,15 @@ def command(name, out_dir, cases, maxes, engine, code, code_paths, budget, stall
     `sphtest suite smoke` takes about 3 minutes on 2 cores from an empty cache and
     needs nothing prepared.
     """
-    from ..workflows import suite as suite_mod
+    from ..workflows import suite as suite_mod, suite_cases, suite_chain, suite_report
 
     if name is None or (list_only and name is None):
         if not list_only:
             raise UserError("suite: no NAME; expected a built-in suite (sphtest suite --list) or FILE.toml")
-        for key, desc in suite_mod.builtin_suites().items():
+        for key, desc in suite_cases.builtin_suites().items():
             click.echo(f"{key:12s} {desc}")
         return 0
-    suite = suite_mod.load_suite(name)
+    suite = suite_cases.load_suite(name)
     if list_only:
         for case in suite.cases:
             click.echo(f"{case.name:24s} {case.description}")
@@ -129,16 +129,16 @@ def command(name, out_dir, cases, maxes, engine, code, code_paths, budget, stall
         if reference and not reference_seconds:
             raise UserError(f"--reference {reference}: no summary.json of a built-in engine's run; expected the "
                             f"results folder of `sphtest suite {suite.name}`")
-    options = suite_mod.ChainOptions(cache=str(cache_root(cache)),
-                                     engine=engine, max_bounds=_parse_max(maxes), quiet=quiet, code=code,
-                                     code_paths=tuple(str(p) for p in code_paths), budget=budget, stall=stall,
-                                     reference=reference_seconds, code_options=tuple(code_options))
+    options = suite_chain.ChainOptions(cache=str(cache_root(cache)),
+                                       engine=engine, max_bounds=_parse_max(maxes), quiet=quiet, code=code,
+                                       code_paths=tuple(str(p) for p in code_paths), budget=budget, stall=stall,
+                                       reference=reference_seconds, code_options=tuple(code_options))
     with Progress(None, f"suite {suite.name}", "case", quiet=quiet) as watch:
         summary = suite_mod.run_suite(suite, out_dir, options, only=list(cases) or None, jobs=jobs, threads=threads,
                                       watch=watch)
     if json_path is not None:
         write_text(json_path, json.dumps(summary["cases"], indent=1, default=str) + "\n")
-    click.echo(suite_mod.summary_text(summary), nl=False)
+    click.echo(suite_report.summary_text(summary), nl=False)
     click.echo(f"suite {suite.name}: {summary['verdict'].upper()} in {summary['wall_seconds']:.1f} s; "
                f"{out_dir / 'index.html'}")
     sys.exit({"pass": 0, "fail": 1}.get(summary["verdict"], 3))

@@ -7,7 +7,7 @@ same folder, so a glass is relaxed once whoever asks for it first:
   ``$XDG_CACHE_HOME/sphtest``, else ``~/.cache/sphtest``;
 - what: ``glasses/glass-<key>.npz`` (``sphtest.glass.make.cached_glass``) and the
   suites' stage products ``ic/<key>/`` and ``relax/<key>/``
-  (``sphtest.workflows.suite.cached_build``), each keyed by a hash of its recipe;
+  (``sphtest.workflows.suite_stages.cached_build``), each keyed by a hash of its recipe;
 - two processes at once: an entry is made under an exclusive lock beside it, and
   written to a temporary name then renamed, so the second waits and reads what the
   first wrote, and no reader sees half an entry.

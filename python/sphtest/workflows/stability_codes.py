@@ -99,7 +99,7 @@ def run_on_code(par: Path, scene: dict, ctx, case_name: str):
     """Run ``par`` on ``ctx.code``; (its run record, [(step, snapshot)]) in step order; RunStopped otherwise."""
     from .. import codes
     from ..codes import external
-    from .suite import run_stage, sphtest_argv
+    from .suite_stages import run_stage, sphtest_argv
 
     options = ctx.code
     args = ["run", par.name, *suite_codes.run_arguments(options, case_name, str(ctx.threads or 1)), "--quiet"]

@@ -53,8 +53,9 @@ from ..io.atomic import write_text
 from ..io.cache import root as cache_root
 from ..io.files import read_text
 from ..errors import UserError
-from .suite import (COST_COLUMNS, IC_OPTIONS, ChainOptions, case_from_table, run_case, tomllib,
-                    write_results_csv)
+from .suite_cases import IC_OPTIONS, case_from_table, tomllib
+from .suite_chain import ChainOptions, run_case
+from .suite_report import COST_COLUMNS, write_results_csv
 
 POINT_FILE = "point.json"
 STAGE_TIMEOUT = 1800.0  # seconds: hours-long stages are the thesis suite's, not a sweep point's
