@@ -100,35 +100,16 @@ def command(name, out_dir, cases, maxes, engine, code, code_paths, budget, stall
     """
     from ..workflows import suite as suite_mod, suite_cases, suite_chain, suite_report
 
-    if name is None or (list_only and name is None):
-        if not list_only:
-            raise UserError("suite: no NAME; expected a built-in suite (sphtest suite --list) or FILE.toml")
-        for key, desc in suite_cases.builtin_suites().items():
-            click.echo(f"{key:12s} {desc}")
-        return 0
+    if name is None:
+        return _list_builtin_suites(list_only)
     suite = suite_cases.load_suite(name)
     if list_only:
         for case in suite.cases:
             click.echo(f"{case.name:24s} {case.description}")
         return 0
-    from .. import codes
-    from ..workflows import suite_codes
-
-    code = codes.canonical(code)
-    driver = codes.get(code)  # an unknown name is refused before anything runs
-    external = not codes.is_builtin(code)
-    if external and not driver.DRIVER.runs:
-        raise UserError(f"--code {code}: {driver.DRIVER.title} reads snapshots only; expected a code sphtest runs "
-                        f"({', '.join(n for n in codes.names() if n != code)})")
-    if engine and external:
-        raise UserError(f"--engine and --code {code}: both name the code to run; expected one of them")
+    code, external = _runnable_code(code, engine)
     out_dir = out_dir or Path("sphtest-results") / (f"{suite.name}-{code}" if external else suite.name)
-    reference_seconds = {}
-    if external:
-        reference_seconds = suite_codes.reference_seconds(reference or out_dir.parent / suite.name)
-        if reference and not reference_seconds:
-            raise UserError(f"--reference {reference}: no summary.json of a built-in engine's run; expected the "
-                            f"results folder of `sphtest suite {suite.name}`")
+    reference_seconds = _reference_seconds(reference, out_dir, suite.name) if external else {}
     options = suite_chain.ChainOptions(cache=str(cache_root(cache)),
                                        engine=engine, max_bounds=_parse_max(maxes), quiet=quiet, code=code,
                                        code_paths=tuple(str(p) for p in code_paths), budget=budget, stall=stall,
@@ -142,3 +123,40 @@ def command(name, out_dir, cases, maxes, engine, code, code_paths, budget, stall
     click.echo(f"suite {suite.name}: {summary['verdict'].upper()} in {summary['wall_seconds']:.1f} s; "
                f"{out_dir / 'index.html'}")
     sys.exit({"pass": 0, "fail": 1}.get(summary["verdict"], 3))
+
+
+def _list_builtin_suites(list_only: bool) -> int:
+    """`sphtest suite --list` without a NAME: the built-in suites; without --list, no NAME is an error."""
+    from ..workflows.suite_cases import builtin_suites
+
+    if not list_only:
+        raise UserError("suite: no NAME; expected a built-in suite (sphtest suite --list) or FILE.toml")
+    for key, desc in builtin_suites().items():
+        click.echo(f"{key:12s} {desc}")
+    return 0
+
+
+def _runnable_code(code: str, engine: str | None) -> tuple[str, bool]:
+    """(the code's canonical name, whether it is another code than the built-in engine); refused if it cannot run."""
+    from .. import codes
+
+    code = codes.canonical(code)
+    driver = codes.get(code)  # an unknown name is refused before anything runs
+    external = not codes.is_builtin(code)
+    if external and not driver.DRIVER.runs:
+        raise UserError(f"--code {code}: {driver.DRIVER.title} reads snapshots only; expected a code sphtest runs "
+                        f"({', '.join(n for n in codes.names() if n != code)})")
+    if engine and external:
+        raise UserError(f"--engine and --code {code}: both name the code to run; expected one of them")
+    return code, external
+
+
+def _reference_seconds(reference: Path | None, out_dir: Path, suite_name: str) -> dict:
+    """{case: the built-in engine's run seconds}, from --reference or the built-in results beside ``out_dir``."""
+    from ..workflows import suite_codes
+
+    reference_seconds = suite_codes.reference_seconds(reference or out_dir.parent / suite_name)
+    if reference and not reference_seconds:
+        raise UserError(f"--reference {reference}: no summary.json of a built-in engine's run; expected the "
+                        f"results folder of `sphtest suite {suite_name}`")
+    return reference_seconds
