@@ -139,15 +139,28 @@ class Swift(base.Driver):
 
     def settings(self, run: base.RunInput, binary: base.Binary) -> tuple[list, dict, list]:
         """(mapping rows, YAML sections, extra command-line flags) for this run on this binary."""
-        v, b = run.values, binary.build
-        dim, scheme = run.dim, b["hydro"]
-        kgamma = hdf5.kernel_gamma(b["kernel"], dim)
+        v = run.values
         rows = []
-        sph = {}
 
         def row(name, code=None, code_value=None, note=""):
             rows.append(base.Setting(name, v.get(name), code, code_value, note))
 
+        sph = self._sph_section(run, binary.build, row)
+        flags = _stepping_flags(v, row)
+        dt_min, dt_max = _time_integration(run, row)
+        units = Units.from_dict(run.scene["units"])
+        cgs = hdf5.scene_cgs(units)
+        row("dKpcUnit", "InternalUnitSystem", cgs, "the IC's Units group holds the same, so SWIFT's units are "
+            "sphtest's code units")
+        row("dMeanMolWeight", "InitialConditions (u)", v.get("dMeanMolWeight"),
+            "u = k_B T / ((gamma - 1) mu m_H) written into the IC")
+        return rows, _sections(run, cgs, sph, dt_min, dt_max), flags
+
+    def _sph_section(self, run: base.RunInput, b: dict, row) -> dict:
+        """The YAML SPH section, with a mapping row per sphtest setting it comes from (or cannot express)."""
+        v, dim, scheme = run.values, run.dim, b["hydro"]
+        kgamma = hdf5.kernel_gamma(b["kernel"], dim)
+        sph = {}
         eta = resolution_eta(float(v["nSmooth"]), dim, kgamma)
         sph["resolution_eta"] = eta
         row("nSmooth", "SPH:resolution_eta", round(eta, 6), f"N = V_d (kernel_gamma eta)^d, kernel_gamma {kgamma}")
@@ -158,27 +171,7 @@ class Swift(base.Driver):
         sph["CFL_condition"] = cfl
         row("dEtaCourant", "SPH:CFL_condition", cfl,
             "sphtest dt = eta (fBall/2)/v_sig, SWIFT dt = 2 CFL kernel_gamma h / v_sig = 2 CFL fBall / v_sig")
-        alpha = float(v["dConstAlpha"])
-        sph["viscosity_alpha"] = alpha
-        if scheme == "sphenix":
-            row("dConstAlpha", "SPH:viscosity_alpha", alpha,
-                "SPHENIX's switch then moves alpha within [viscosity_alpha_min, viscosity_alpha_max] (code defaults)")
-        else:
-            row("dConstAlpha", "SPH:viscosity_alpha", alpha)
-        row("dConstBeta", None, note="SWIFT's signal-velocity viscosity fixes beta = 3 (v_sig = c_i + c_j - 3 mu_ij)")
-        conductivity = float(v.get("dSphConductivity", 0.0))
-        if scheme == "sphenix":
-            sph["diffusion_alpha"] = conductivity
-            row("dSphConductivity", "SPH:diffusion_alpha", conductivity,
-                "SPHENIX's switch then moves it within [diffusion_alpha_min, diffusion_alpha_max] (code defaults)")
-        elif conductivity > 0:
-            row("dSphConductivity", None, note=f"the {scheme} scheme has no artificial conductivity")
-        if bool(v.get("bSphBalsara")) != (scheme == "gadget2"):
-            have = {"gadget2": "always applies a Balsara switch", "sphenix": "has its own viscosity switch"}
-            row("bSphBalsara", None, note=f"the {scheme} scheme {have.get(scheme, 'has no Balsara switch')}")
-        if bool(v.get("bGasIsentropic", True)) != (scheme in ENTROPY_SCHEMES):
-            evolves = "an entropy function" if scheme in ENTROPY_SCHEMES else "the internal energy u"
-            row("bGasIsentropic", None, note=f"the {scheme} scheme evolves {evolves}")
+        _scheme_switches(v, scheme, sph, row)
         tol = float(v.get("dSphDensityTol", 1e-4))
         sph["h_tolerance"] = tol / dim
         row("dSphDensityTol", "SPH:h_tolerance", tol / dim, "a tolerance on h: dN/N = d dh/h")
@@ -186,49 +179,7 @@ class Swift(base.Driver):
         if h_max is not None:
             sph["h_max"] = h_max
             row("dBallSizeLimit", "SPH:h_max", round(h_max, 8), why)
-        if v.get("bSphAccelStep", True):
-            row("dEta", None, note="SWIFT has no acceleration criterion for hydrodynamics without gravity")
-        if not v.get("bSphCourantStep", True):
-            row("bSphCourantStep", None, note="SWIFT's CFL criterion cannot be switched off")
-        if v.get("bSphPkdgravSteps"):
-            row("bSphPkdgravSteps", None, note="SWIFT's time bins are its own")
-        if float(v.get("dVelocityDamper", 0.0)) > 0:
-            row("dVelocityDamper", None, note="SWIFT has no velocity damping")
-        flags = []
-        if v.get("bSphRungLimiter", True):
-            flags = ["--limiter", "--sync"]
-            row("bSphRungLimiter", "--limiter --sync", True, "time-step limiter and synchronisation (wake-up)")
-        dt_max = run.delta
-        time_base = (run.t_end - run.t0) / 2.0 ** 56  # SWIFT's time-line resolution
-        dt_min = max(run.delta * 2.0 ** -int(v.get("iMaxRung", 63)), 4 * time_base)
-        row("dDelta", "TimeIntegration:dt_max", dt_max, "SWIFT's steps are powers of 2 of (time_end - time_begin)")
-        row("iMaxRung", "TimeIntegration:dt_min", dt_min)
-        row("nSteps", "TimeIntegration:time_end", run.t_end)
-        row("iOutInterval", "Snapshots:output_list", output_times(run))
-        units = Units.from_dict(run.scene["units"])
-        cgs = hdf5.scene_cgs(units)
-        row("dKpcUnit", "InternalUnitSystem", cgs, "the IC's Units group holds the same, so SWIFT's units are "
-            "sphtest's code units")
-        row("dMeanMolWeight", "InitialConditions (u)", v.get("dMeanMolWeight"),
-            "u = k_B T / ((gamma - 1) mu m_H) written into the IC")
-        sections = {
-            "MetaData": {"run_name": f"sphtest-{run.outname}"},
-            "InternalUnitSystem": {"UnitMass_in_cgs": cgs["mass"], "UnitLength_in_cgs": cgs["length"],
-                                   "UnitVelocity_in_cgs": cgs["length"] / cgs["time"], "UnitCurrent_in_cgs": 1.0,
-                                   "UnitTemp_in_cgs": 1.0},
-            "TimeIntegration": {"time_begin": run.t0, "time_end": run.t_end, "dt_min": dt_min, "dt_max": dt_max},
-            "Snapshots": {"basename": run.outname, "output_list_on": 1,
-                          "output_list": f"{run.outname}_outputs.txt"},
-            "Statistics": {"delta_time": run.t_end - run.t0 if run.t_end > run.t0 else 1.0,
-                           "energy_file_name": f"{run.outname}_statistics",
-                           "timestep_file_name": f"{run.outname}_timesteps"},
-            "SPH": sph,
-            "InitialConditions": {"file_name": f"{run.outname}_ic.hdf5", "periodic": 1},
-            "Restarts": {"enable": 0},
-        }
-        if dim == 3:
-            sections["Scheduler"] = {"max_top_level_cells": 128}
-        return rows, sections, flags
+        return sph
 
     @staticmethod
     def _h_max(run: base.RunInput, kgamma: float) -> tuple[float | None, str]:
@@ -279,6 +230,82 @@ class Swift(base.Driver):
 
     def cost(self, run: base.RunInput, folder: Path) -> base.Cost:
         return timesteps_cost(folder / f"{run.outname}_timesteps.txt")
+
+
+def _scheme_switches(v: dict, scheme: str, sph: dict, row) -> None:
+    """Viscosity, conductivity, Balsara switch and the evolved variable: what the SWIFT scheme fixes or sets."""
+    alpha = float(v["dConstAlpha"])
+    sph["viscosity_alpha"] = alpha
+    if scheme == "sphenix":
+        row("dConstAlpha", "SPH:viscosity_alpha", alpha,
+            "SPHENIX's switch then moves alpha within [viscosity_alpha_min, viscosity_alpha_max] (code defaults)")
+    else:
+        row("dConstAlpha", "SPH:viscosity_alpha", alpha)
+    row("dConstBeta", None, note="SWIFT's signal-velocity viscosity fixes beta = 3 (v_sig = c_i + c_j - 3 mu_ij)")
+    conductivity = float(v.get("dSphConductivity", 0.0))
+    if scheme == "sphenix":
+        sph["diffusion_alpha"] = conductivity
+        row("dSphConductivity", "SPH:diffusion_alpha", conductivity,
+            "SPHENIX's switch then moves it within [diffusion_alpha_min, diffusion_alpha_max] (code defaults)")
+    elif conductivity > 0:
+        row("dSphConductivity", None, note=f"the {scheme} scheme has no artificial conductivity")
+    if bool(v.get("bSphBalsara")) != (scheme == "gadget2"):
+        have = {"gadget2": "always applies a Balsara switch", "sphenix": "has its own viscosity switch"}
+        row("bSphBalsara", None, note=f"the {scheme} scheme {have.get(scheme, 'has no Balsara switch')}")
+    if bool(v.get("bGasIsentropic", True)) != (scheme in ENTROPY_SCHEMES):
+        evolves = "an entropy function" if scheme in ENTROPY_SCHEMES else "the internal energy u"
+        row("bGasIsentropic", None, note=f"the {scheme} scheme evolves {evolves}")
+
+
+def _stepping_flags(v: dict, row) -> list:
+    """The time-step switches SWIFT has no equivalent of, and the limiter's command-line flags."""
+    if v.get("bSphAccelStep", True):
+        row("dEta", None, note="SWIFT has no acceleration criterion for hydrodynamics without gravity")
+    if not v.get("bSphCourantStep", True):
+        row("bSphCourantStep", None, note="SWIFT's CFL criterion cannot be switched off")
+    if v.get("bSphPkdgravSteps"):
+        row("bSphPkdgravSteps", None, note="SWIFT's time bins are its own")
+    if float(v.get("dVelocityDamper", 0.0)) > 0:
+        row("dVelocityDamper", None, note="SWIFT has no velocity damping")
+    flags = []
+    if v.get("bSphRungLimiter", True):
+        flags = ["--limiter", "--sync"]
+        row("bSphRungLimiter", "--limiter --sync", True, "time-step limiter and synchronisation (wake-up)")
+    return flags
+
+
+def _time_integration(run: base.RunInput, row) -> tuple[float, float]:
+    """(dt_min, dt_max) of SWIFT's time line, with the rows of the steps, the end time and the outputs."""
+    dt_max = run.delta
+    time_base = (run.t_end - run.t0) / 2.0 ** 56  # SWIFT's time-line resolution
+    dt_min = max(run.delta * 2.0 ** -int(run.values.get("iMaxRung", 63)), 4 * time_base)
+    row("dDelta", "TimeIntegration:dt_max", dt_max, "SWIFT's steps are powers of 2 of (time_end - time_begin)")
+    row("iMaxRung", "TimeIntegration:dt_min", dt_min)
+    row("nSteps", "TimeIntegration:time_end", run.t_end)
+    row("iOutInterval", "Snapshots:output_list", output_times(run))
+    return dt_min, dt_max
+
+
+def _sections(run: base.RunInput, cgs: dict, sph: dict, dt_min: float, dt_max: float) -> dict:
+    """The parameter file's YAML sections."""
+    sections = {
+        "MetaData": {"run_name": f"sphtest-{run.outname}"},
+        "InternalUnitSystem": {"UnitMass_in_cgs": cgs["mass"], "UnitLength_in_cgs": cgs["length"],
+                               "UnitVelocity_in_cgs": cgs["length"] / cgs["time"], "UnitCurrent_in_cgs": 1.0,
+                               "UnitTemp_in_cgs": 1.0},
+        "TimeIntegration": {"time_begin": run.t0, "time_end": run.t_end, "dt_min": dt_min, "dt_max": dt_max},
+        "Snapshots": {"basename": run.outname, "output_list_on": 1,
+                      "output_list": f"{run.outname}_outputs.txt"},
+        "Statistics": {"delta_time": run.t_end - run.t0 if run.t_end > run.t0 else 1.0,
+                       "energy_file_name": f"{run.outname}_statistics",
+                       "timestep_file_name": f"{run.outname}_timesteps"},
+        "SPH": sph,
+        "InitialConditions": {"file_name": f"{run.outname}_ic.hdf5", "periodic": 1},
+        "Restarts": {"enable": 0},
+    }
+    if run.dim == 3:
+        sections["Scheduler"] = {"max_top_level_cells": 128}
+    return sections
 
 
 def timesteps_cost(path: Path) -> base.Cost:
