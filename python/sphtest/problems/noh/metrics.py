@@ -89,32 +89,16 @@ def score(p: Particles, scene: dict, t: float) -> Score:
     r_valid = 0.5 * min(box[:dim]) - sol.v0 * t
     h, h_from = post_shock_h(p, r, r_s, sol, dim)
     h_pre = _median_h(p, (r > r_s + 2.0 * h) & (r < r_valid)) or h * (sol.rho_post / sol.rho0) ** (1.0 / dim)
-    where = scene.get("snapshot", "snapshot")
     if r_s + EDGE_H * h_pre > r_valid:
+        where = scene.get("snapshot", "snapshot")
         raise OutsideValidity(f"{where}: at t = {t:.4g} the shock (r_s = {r_s:.4g}) is within {EDGE_H:g} h of "
                               f"r = {r_valid:.4g}, where the periodic box's faces disturb the inflow; expected "
                               f"t < {(0.5 * min(box[:dim])) / (sol.v0 + sol.shock_speed):.3g}")
     A = entropy(p, gamma)
     r_cmp = min(r_valid, L1_EXTENT * r_s + 4.0 * h_pre)
-    near = r < r_cmp
-    edges = np.arange(0.0, r_cmp + 0.25 * h, 0.5 * h)
-    centres, count, mean, std = detectors.binned(r[near], p.rho[near], edges)
-    exact_rho = sol.profile(r[near], t)["rho"]
-    _, _, exact_mean, _ = detectors.binned(r[near], exact_rho, edges)
-    _, _, mean_A, _ = detectors.binned(r[near], A[near], edges)
-
-    metrics: dict = {"shock_radius_exact": r_s}
-    # The front: where the density has risen half-way from the inflow's to the shocked gas's
-    # peak in the run (an unresolved 3D shock never reaches rho_2, and a midpoint of the exact
-    # jump would then not be crossed at all).
-    shocked = (count > 0) & (centres < r_s + FRONT_H * h)
-    peak = float(np.max(mean[shocked])) if np.any(shocked) else sol.rho_post
-    level = 0.5 * (peak + float(sol.rho_pre(r_s, t)))
-    front = detectors.outer_crossing(centres, mean, level)
-    metrics["shock_radius"] = front
-    metrics["shock_radius_err"] = front / r_s - 1.0 if math.isfinite(front) else math.nan
-    l1 = (count > 0) & (centres < L1_EXTENT * r_s)
-    metrics["L1_rho_radial"] = float(np.mean(np.abs(mean - exact_mean)[l1])) / sol.rho_post if np.any(l1) else None
+    radial, count = _radial_profile(p, r, A, sol, t, r_cmp, h)
+    metrics, level, peak = _shock_metrics(radial, count, sol, r_s, t, h)
+    front = metrics["shock_radius"]
 
     lo, hi = max(PLATEAU_START * r_s, WALL_H * h), r_s - FRONT_H * h
     plateau = (r >= lo) & (r < hi)
@@ -127,14 +111,7 @@ def score(p: Particles, scene: dict, t: float) -> Score:
                "centre_radius": float(r[nearest[-1]]) if k else None}
     unmeasurable = {}
     if hi - lo >= MIN_PLATEAU_H * h and np.count_nonzero(plateau) >= 4:
-        rho_p = float(np.mean(p.rho[plateau]))
-        A_p = float(np.mean(A[plateau]))
-        metrics["plateau_rho"] = rho_p
-        metrics["plateau_rho_err"] = rho_p / sol.rho_post - 1.0
-        metrics["centre_rho_dip"] = 1.0 - float(np.mean(p.rho[nearest])) / rho_p
-        metrics["centre_entropy_excess"] = float(np.mean(A[nearest])) / A_p - 1.0
-        details.update(plateau_entropy=A_p, plateau_entropy_err=A_p / sol.entropy_post - 1.0,
-                       centre_rho=float(np.mean(p.rho[nearest])), centre_entropy=float(np.mean(A[nearest])))
+        details.update(_plateau_metrics(p, A, plateau, nearest, sol, metrics))
     else:
         reason = (f"the shocked region (r_s = {r_s:.3g} = {r_s / h:.3g} h at t = {t:.4g}) has no plateau "
                   f"clear of the wall-heated centre ({WALL_H:g} h) and the front ({FRONT_H:g} h); needs a "
@@ -148,21 +125,66 @@ def score(p: Particles, scene: dict, t: float) -> Score:
     for name in unmeasurable:
         metrics[name] = None
 
+    details.update(_energy(p, scene, dim, metrics))
+    metrics["pairing_fraction"] = pairing_fraction(p, scene, dim)
+    details["resolution"] = {"shock": r_s / h}
+    details["unmeasurable"] = unmeasurable
+    profile = dict(radial, r_s=r_s, measured_radius=front, h=h, rho_post=sol.rho_post,
+                   entropy_post=sol.entropy_post, plateau_window=(lo, hi), plateau_rho=metrics.get("plateau_rho"),
+                   centre_radius=details["centre_radius"], pos=p.pos, all_rho=p.rho, centre=scene["centre"], dim=dim)
+    return Score("noh", t, {k: finite_or_none(metrics[k]) for k in METRICS if k in metrics}, details, profile)
+
+
+def _radial_profile(p: Particles, r, A, sol, t: float, r_cmp: float, h: float) -> tuple[dict, np.ndarray]:
+    """({the particles within r_cmp, their h/2 bins and the exact line}, the particles per bin)."""
+    near = r < r_cmp
+    edges = np.arange(0.0, r_cmp + 0.25 * h, 0.5 * h)
+    centres, count, mean, std = detectors.binned(r[near], p.rho[near], edges)
+    exact_rho = sol.profile(r[near], t)["rho"]
+    _, _, exact_mean, _ = detectors.binned(r[near], exact_rho, edges)
+    _, _, mean_A, _ = detectors.binned(r[near], A[near], edges)
+    line_r = np.linspace(0.0, r_cmp, 2000)
+    line = sol.profile(line_r, t)
+    return {"r": r[near], "rho": p.rho[near], "A": A[near], "centres": centres, "mean": mean, "std": std,
+            "mean_A": mean_A, "exact_mean": exact_mean, "line_r": line_r, "line_rho": line["rho"],
+            "line_A": line["A"]}, count
+
+
+def _shock_metrics(radial: dict, count, sol, r_s: float, t: float, h: float) -> tuple[dict, float, float]:
+    """({shock_radius_exact, shock_radius, shock_radius_err, L1_rho_radial}, the front's level, the peak)."""
+    centres, mean = radial["centres"], radial["mean"]
+    metrics: dict = {"shock_radius_exact": r_s}
+    # The front: where the density has risen half-way from the inflow's to the shocked gas's
+    # peak in the run (an unresolved 3D shock never reaches rho_2, and a midpoint of the exact
+    # jump would then not be crossed at all).
+    shocked = (count > 0) & (centres < r_s + FRONT_H * h)
+    peak = float(np.max(mean[shocked])) if np.any(shocked) else sol.rho_post
+    level = 0.5 * (peak + float(sol.rho_pre(r_s, t)))
+    front = detectors.outer_crossing(centres, mean, level)
+    metrics["shock_radius"] = front
+    metrics["shock_radius_err"] = front / r_s - 1.0 if math.isfinite(front) else math.nan
+    l1 = (count > 0) & (centres < L1_EXTENT * r_s)
+    metrics["L1_rho_radial"] = (float(np.mean(np.abs(mean - radial["exact_mean"])[l1])) / sol.rho_post
+                                if np.any(l1) else None)
+    return metrics, level, peak
+
+
+def _plateau_metrics(p: Particles, A, plateau, nearest, sol, metrics: dict) -> dict:
+    """The plateau's density and the centre's dip and excess heat into ``metrics``; their details."""
+    rho_p = float(np.mean(p.rho[plateau]))
+    A_p = float(np.mean(A[plateau]))
+    metrics["plateau_rho"] = rho_p
+    metrics["plateau_rho_err"] = rho_p / sol.rho_post - 1.0
+    metrics["centre_rho_dip"] = 1.0 - float(np.mean(p.rho[nearest])) / rho_p
+    metrics["centre_entropy_excess"] = float(np.mean(A[nearest])) / A_p - 1.0
+    return {"plateau_entropy": A_p, "plateau_entropy_err": A_p / sol.entropy_post - 1.0,
+            "centre_rho": float(np.mean(p.rho[nearest])), "centre_entropy": float(np.mean(A[nearest]))}
+
+
+def _energy(p: Particles, scene: dict, dim: int, metrics: dict) -> dict:
+    """energy_err into ``metrics``: (kinetic + thermal) against the IC's; the two energies."""
     kinetic = float(np.sum(0.5 * p.mass * np.sum(p.vel[:, :dim] ** 2, axis=1)))
     thermal = float(np.sum(p.mass * p.u))
     energy0 = float(scene["kinetic0"]) + float(scene["thermal0"])
     metrics["energy_err"] = (kinetic + thermal) / energy0 - 1.0
-    details.update(kinetic=kinetic, thermal=thermal)
-    metrics["pairing_fraction"] = pairing_fraction(p, scene, dim)
-    details["resolution"] = {"shock": r_s / h}
-    details["unmeasurable"] = unmeasurable
-
-    line_r = np.linspace(0.0, r_cmp, 2000)
-    line = sol.profile(line_r, t)
-    profile = {"r": r[near], "rho": p.rho[near], "A": A[near], "centres": centres, "mean": mean, "std": std,
-               "mean_A": mean_A, "exact_mean": exact_mean, "line_r": line_r, "line_rho": line["rho"],
-               "line_A": line["A"], "r_s": r_s, "measured_radius": front, "h": h, "rho_post": sol.rho_post,
-               "entropy_post": sol.entropy_post, "plateau_window": (lo, hi), "plateau_rho": metrics.get("plateau_rho"),
-               "centre_radius": details["centre_radius"], "pos": p.pos, "all_rho": p.rho, "centre": scene["centre"],
-               "dim": dim}
-    return Score("noh", t, {k: finite_or_none(metrics[k]) for k in METRICS if k in metrics}, details, profile)
+    return {"kinetic": kinetic, "thermal": thermal}
