@@ -308,87 +308,114 @@ def run(s: RunSettings, *, restart: bool = False, progress=None, steps=None) -> 
 
 
 def _run_locked(s: RunSettings, restart: bool, say, stop: _StopRequest, writes, steps) -> RunResult:
-    template, pos, vel, mass, u = load_initial_conditions(s.infile, s)
-    s.fingerprint["initial conditions (SHA-256)"] = file_digest(s.infile)
-    eng = Engine(pos, vel, mass, u, s.engine, time=template.time)
-    start_step = 0
-    log_path = Path(f"{s.outname}.log")
-    steps_path = Path(f"{s.outname}.steps.jsonl")
-    kept = {}
-    if restart:
-        start_step, kept = restore_checkpoint(eng, s)
-        say(f"restarting from {checkpoint_path(s)} at step {start_step}, t = {eng.time:.6g}")
-    else:
-        eng.compute_density()
-        # An earlier run's: a later --restart must not continue it, nor its logs pass for this run's.
-        for path in (checkpoint_path(s), log_path, steps_path):
-            path.unlink(missing_ok=True)
-    # Snapshots past the start are an earlier run's (or the killed run's, rewritten as it goes on).
-    removed = outputs.remove_snapshots(s.outname, after=start_step if restart else -1, keep=[s.infile])
-    if removed:
-        say(f"removed {removed} snapshots of an earlier run of {s.outname}")
-    snapshots = []
-    gasoline.write_param(Path(s.outname), s.units, gamma=s.gamma, mean_molecular_weight=s.mu,
-                         what=f"{Path(s.outname).name}.NNNNN")
-
-    def write_snapshot(step):
-        path = outputs.snapshot_path(s.outname, step)
-        tipsy.write(path, snapshot_of(eng, s, template))
-        snapshots.append(path)
-        if steps is None or s.n_steps == 0:  # with a step display the newest snapshot is shown on it
-            say(f"wrote {path}")
-
+    run = _LockedRun(s, restart, say, steps)
+    run.start()
     if s.n_steps == 0:
-        write_snapshot(0)  # pkdgrav3 -n 0: density, smoothing length and temperature only
-        return RunResult(snapshots, 0)
-    t_start = _time.perf_counter()
-    records = []
-    log = outputs.Appender(log_path, kept.get(".log") if restart else None)
-    steps_log = outputs.Appender(steps_path, kept.get(".steps.jsonl") if restart else None)
+        run.write_snapshot(0)  # pkdgrav3 -n 0: density, smoothing length and temperature only
+        return RunResult(run.snapshots, 0)
+    return run.step_all(stop, writes)
 
-    def checkpoint():
-        return write_checkpoint(eng, s, {".log": log.size, ".steps.jsonl": steps_log.size})
 
-    def stopped(done):
+class _LockedRun:
+    """A run under its output lock: the engine, the snapshots it wrote, its .log and .steps.jsonl."""
+
+    def __init__(self, s: RunSettings, restart: bool, say, steps):
+        self.s, self.restart, self.say, self.steps = s, restart, say, steps
+        self.log_path = Path(f"{s.outname}.log")
+        self.steps_path = Path(f"{s.outname}.steps.jsonl")
+        self.start_step = 0
+        self.kept: dict = {}
+        self.snapshots: list = []
+        self.records: list = []
+        self.t_start = 0.0
+        self.log = self.steps_log = None
+
+    def start(self) -> None:
+        """The engine from the IC (and the checkpoint on a restart); an earlier run's outputs removed."""
+        s = self.s
+        self.template, pos, vel, mass, u = load_initial_conditions(s.infile, s)
+        s.fingerprint["initial conditions (SHA-256)"] = file_digest(s.infile)
+        self.eng = Engine(pos, vel, mass, u, s.engine, time=self.template.time)
+        if self.restart:
+            self.start_step, self.kept = restore_checkpoint(self.eng, s)
+            self.say(f"restarting from {checkpoint_path(s)} at step {self.start_step}, t = {self.eng.time:.6g}")
+        else:
+            self.eng.compute_density()
+            # An earlier run's: a later --restart must not continue it, nor its logs pass for this run's.
+            for path in (checkpoint_path(s), self.log_path, self.steps_path):
+                path.unlink(missing_ok=True)
+        # Snapshots past the start are an earlier run's (or the killed run's, rewritten as it goes on).
+        removed = outputs.remove_snapshots(s.outname, after=self.start_step if self.restart else -1, keep=[s.infile])
+        if removed:
+            self.say(f"removed {removed} snapshots of an earlier run of {s.outname}")
+        gasoline.write_param(Path(s.outname), s.units, gamma=s.gamma, mean_molecular_weight=s.mu,
+                             what=f"{Path(s.outname).name}.NNNNN")
+
+    def write_snapshot(self, step: int) -> None:
+        path = outputs.snapshot_path(self.s.outname, step)
+        tipsy.write(path, snapshot_of(self.eng, self.s, self.template))
+        self.snapshots.append(path)
+        if self.steps is None or self.s.n_steps == 0:  # with a step display the newest snapshot is shown on it
+            self.say(f"wrote {path}")
+
+    def checkpoint(self) -> Path:
+        return write_checkpoint(self.eng, self.s, {".log": self.log.size, ".steps.jsonl": self.steps_log.size})
+
+    def result(self, done: int, exit_code: int = 0) -> RunResult:
+        return RunResult(self.snapshots, done, exit_code, _time.perf_counter() - self.t_start, self.records)
+
+    def stopped(self, done: int, stop: _StopRequest) -> RunResult:
         """The run stopped by a signal after ``done`` steps: checkpoint them (unless none ran) and say how to go on."""
+        s = self.s
         name = "SIGINT" if stop.signum == signal.SIGINT else "SIGTERM"
-        if done > start_step:
-            path = checkpoint()
-        elif restart:
+        if done > self.start_step:
+            path = self.checkpoint()
+        elif self.restart:
             path = checkpoint_path(s)
         else:
-            say(f"{name}: stopped before the first step ended; nothing to continue")
-            return RunResult(snapshots, done, 128 + stop.signum, _time.perf_counter() - t_start, records)
-        say(f"{name}: stopped after step {done}; checkpoint {path}; continue with {_restart_hint(s, s.command)}")
-        return RunResult(snapshots, done, 128 + stop.signum, _time.perf_counter() - t_start, records)
+            self.say(f"{name}: stopped before the first step ended; nothing to continue")
+            return self.result(done, 128 + stop.signum)
+        self.say(f"{name}: stopped after step {done}; checkpoint {path}; continue with {_restart_hint(s, s.command)}")
+        return self.result(done, 128 + stop.signum)
 
-    if steps is not None:
-        steps.start(s.n_steps, initial=start_step)
-    try:
-        if not restart:
-            log.write(f"# {LOG_COLUMNS}\n")
-            log.write(log_line(eng, 0.0) + "\n")
-        for step in range(start_step + 1, s.n_steps + 1):
-            try:
-                rec = eng.step(s.delta, stop=stop.requested)
-            except StepInterrupted:  # the engine is back at the end of the step before
-                return stopped(step - 1)
-            records.append(rec)
-            steps_log.write(json.dumps(asdict(rec)) + "\n")
-            if step % s.log_interval == 0:
-                log.write(log_line(eng, rec.wall_seconds, rec) + "\n")
-            if s.out_interval > 0 and writes(step):
-                write_snapshot(step)
-            if steps is not None:
-                steps.set(step, t=f"{eng.time:.5g}", dt=f"{rec.dt_min:.2g}..{rec.dt_max:.2g}",
-                          rungs=len(rec.rung_histogram), wrote=snapshots[-1].name if snapshots else "-")
-            if s.check_interval > 0 and step % s.check_interval == 0:
-                checkpoint()
-            if stop.requested() and step < s.n_steps:
-                return stopped(step)
-    finally:
-        log.close()
-        steps_log.close()
-    if s.out_interval <= 0:
-        write_snapshot(s.n_steps)  # always leave the final state
-    return RunResult(snapshots, s.n_steps, 0, _time.perf_counter() - t_start, records)
+    def step_all(self, stop: _StopRequest, writes) -> RunResult:
+        """The base steps from the start to nSteps, each logged; a signal stops the run after a step."""
+        s, eng = self.s, self.eng
+        self.t_start = _time.perf_counter()
+        self.log = outputs.Appender(self.log_path, self.kept.get(".log") if self.restart else None)
+        self.steps_log = outputs.Appender(self.steps_path, self.kept.get(".steps.jsonl") if self.restart else None)
+        if self.steps is not None:
+            self.steps.start(s.n_steps, initial=self.start_step)
+        try:
+            if not self.restart:
+                self.log.write(f"# {LOG_COLUMNS}\n")
+                self.log.write(log_line(eng, 0.0) + "\n")
+            for step in range(self.start_step + 1, s.n_steps + 1):
+                try:
+                    rec = eng.step(s.delta, stop=stop.requested)
+                except StepInterrupted:  # the engine is back at the end of the step before
+                    return self.stopped(step - 1, stop)
+                self.after_step(step, rec, writes)
+                if stop.requested() and step < s.n_steps:
+                    return self.stopped(step, stop)
+        finally:
+            self.log.close()
+            self.steps_log.close()
+        if s.out_interval <= 0:
+            self.write_snapshot(s.n_steps)  # always leave the final state
+        return self.result(s.n_steps)
+
+    def after_step(self, step: int, rec, writes) -> None:
+        """One step's record, its log line, its snapshot, the progress display and the checkpoint."""
+        s = self.s
+        self.records.append(rec)
+        self.steps_log.write(json.dumps(asdict(rec)) + "\n")
+        if step % s.log_interval == 0:
+            self.log.write(log_line(self.eng, rec.wall_seconds, rec) + "\n")
+        if s.out_interval > 0 and writes(step):
+            self.write_snapshot(step)
+        if self.steps is not None:
+            self.steps.set(step, t=f"{self.eng.time:.5g}", dt=f"{rec.dt_min:.2g}..{rec.dt_max:.2g}",
+                           rungs=len(rec.rung_histogram), wrote=self.snapshots[-1].name if self.snapshots else "-")
+        if s.check_interval > 0 and step % s.check_interval == 0:
+            self.checkpoint()
