@@ -159,6 +159,35 @@ def case_from_table(table: dict, path, place: str, base_dir: Path | None = None)
     if not isinstance(name, str) or not name or any(c in name for c in "/\\ ") or name.startswith("."):
         raise UserError(f"{path}: {place}.name: {name!r} is not a folder-safe name; expected e.g. name = \"sod-1d\"")
     place = f"{place} {name!r}"
+    ic, relax = _checked_sources(table, path, place)
+    par = sidecar = None
+    if table.get("par") is not None:
+        base = base_dir or Path(".")
+        par = str((base / table["par"]).resolve())
+        if not table.get("sidecar"):
+            raise UserError(f"{path}: {place}.par: no sidecar; expected sidecar = \"IC.json\" (the scene for compare)")
+        sidecar = str((base / table["sidecar"]).resolve())
+    compare = _checked_compare(table, path, place)
+    _check_bound_names(path, place, table, ic, relax)
+    reference = table.get("reference", "")
+    if not isinstance(reference, str):
+        raise UserError(f"{path}: {place}.reference: {reference!r}; expected a string (what the source states)")
+    threads = table.get("threads")
+    if threads is not None and (not isinstance(threads, int) or threads < 0):
+        raise UserError(f"{path}: {place}.threads: {threads!r}; expected a whole number >= 0")
+    return Case(
+        name=name, description=str(table.get("description", "")), relax=relax, ic=ic, par=par, sidecar=sidecar,
+        set=dict(_expect_table(path, f"{place}.set", table.get("set", {}))), threads=threads,
+        check=bool(table.get("check", True)), analytic=bool(table.get("analytic", False)), compare=compare,
+        bounds=_check_numbers(path, f"{place}.bounds", _expect_table(path, f"{place}.bounds", table.get("bounds", {}))),
+        preset_bounds=bool(table.get("preset_bounds", False)),
+        orders=_check_numbers(path, f"{place}.orders", _expect_table(path, f"{place}.orders", table.get("orders", {}))),
+        timeout=table.get("timeout"), reference=reference,
+    )
+
+
+def _checked_sources(table: dict, path, place: str) -> tuple[dict | None, dict | None]:
+    """(ic, relax) of a case table: exactly one source of particles (relax, ic or par), its options known."""
     sources = [k for k in ("relax", "ic", "par") if table.get(k) is not None]
     if not sources:
         raise UserError(f"{path}: {place}: no relax, ic or par; expected ic = {{ test = \"sod\", preset = \"ci\" }}")
@@ -182,13 +211,11 @@ def case_from_table(table: dict, path, place: str, base_dir: Path | None = None)
         if ic is not None or table.get("par") is not None:
             raise UserError(f"{path}: {place}: relax with ic/par; expected a glass case (relax only) "
                             "or an IC case (ic makes and caches its own glasses)")
-    par = sidecar = None
-    if table.get("par") is not None:
-        base = base_dir or Path(".")
-        par = str((base / table["par"]).resolve())
-        if not table.get("sidecar"):
-            raise UserError(f"{path}: {place}.par: no sidecar; expected sidecar = \"IC.json\" (the scene for compare)")
-        sidecar = str((base / table["sidecar"]).resolve())
+    return ic, relax
+
+
+def _checked_compare(table: dict, path, place: str) -> dict:
+    """The case's compare options: known keys, snapshots "last", "all" or a list of steps."""
     compare = _expect_table(path, f"{place}.compare", table.get("compare", {}))
     bad = sorted(set(compare) - set(COMPARE_KEYS))
     if bad:
@@ -196,22 +223,7 @@ def case_from_table(table: dict, path, place: str, base_dir: Path | None = None)
     snaps = compare.get("snapshots", "last")
     if not (snaps in ("last", "all") or (isinstance(snaps, list) and all(isinstance(s, int) for s in snaps))):
         raise UserError(f"{path}: {place}.compare.snapshots: {snaps!r}; expected \"last\", \"all\" or a list of steps")
-    _check_bound_names(path, place, table, ic, relax)
-    reference = table.get("reference", "")
-    if not isinstance(reference, str):
-        raise UserError(f"{path}: {place}.reference: {reference!r}; expected a string (what the source states)")
-    threads = table.get("threads")
-    if threads is not None and (not isinstance(threads, int) or threads < 0):
-        raise UserError(f"{path}: {place}.threads: {threads!r}; expected a whole number >= 0")
-    return Case(
-        name=name, description=str(table.get("description", "")), relax=relax, ic=ic, par=par, sidecar=sidecar,
-        set=dict(_expect_table(path, f"{place}.set", table.get("set", {}))), threads=threads,
-        check=bool(table.get("check", True)), analytic=bool(table.get("analytic", False)), compare=compare,
-        bounds=_check_numbers(path, f"{place}.bounds", _expect_table(path, f"{place}.bounds", table.get("bounds", {}))),
-        preset_bounds=bool(table.get("preset_bounds", False)),
-        orders=_check_numbers(path, f"{place}.orders", _expect_table(path, f"{place}.orders", table.get("orders", {}))),
-        timeout=table.get("timeout"), reference=reference,
-    )
+    return compare
 
 
 def _expand_ladder(table: dict, path, place) -> list[dict]:
