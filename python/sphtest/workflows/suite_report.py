@@ -137,14 +137,32 @@ def write_index(out_dir: Path, summary: dict, table_text: str) -> Path:
     metrics of a case in one cell, a line each), so it fits the page whatever the
     suite; figures are shown at the page's width.
     """
-    from ..scoring.plots import metric_unit
     from . import report_html as h
+
+    sections = [("Summary", [h.text(f"{summary['description']}  Verdict: {summary['verdict'].upper()}, "
+                                    f"{summary['wall_seconds']:.1f} s, engine {summary['engine']}, "
+                                    f"code {summary.get('code', 'sphtest')}."),
+                             h.table(_summary_rows(summary), status_column="verdict"),
+                             h.text(table_text, pre=True, folded="the same as printed (plain text)"),
+                             h.links([out_dir / "summary.json", out_dir / "results.csv"], out_dir)])]
+    if summary.get("orders"):
+        sections.append(("Convergence", [h.table(summary["orders"], status_column="verdict")]))
+    if summary.get("figures"):
+        sections.append(("Across cases", suite_figures.page_blocks(out_dir, summary)))
+    for rec in summary["cases"]:
+        sections.append((f"{rec['case']}: {rec['verdict']}", _case_blocks(out_dir, rec)))
+    return h.write_page(out_dir / "index.html", f"sphtest suite {summary['suite']}", sections)
+
+
+def _summary_rows(summary: dict) -> list[dict]:
+    """The page's summary table: a row per case, its bounded metrics in one cell (an error column if any)."""
+    from .report_html import format_cell
 
     rows = []
     for rec in summary["cases"]:
         scene = rec.get("scene", {})
         failed = set(rec.get("failed", []))
-        bounded = [f"{'FAIL ' if name in failed else ''}{name} = {h.format_cell(rec.get('metrics', {}).get(name))}"
+        bounded = [f"{'FAIL ' if name in failed else ''}{name} = {format_cell(rec.get('metrics', {}).get(name))}"
                    f" (max {limit:g})" for name, limit in rec.get("bounds", {}).items()]
         problem = rec.get("error", "") or rec.get("reason", "")  # another code's: not applicable, hang, crash
         rows.append({"case": rec["case"], "scene": f"{scene.get('test', '?')} {scene.get('dim', '?')}D",
@@ -156,41 +174,37 @@ def write_index(out_dir: Path, summary: dict, table_text: str) -> Path:
     if not any(r["error"] for r in rows):
         for r in rows:
             del r["error"]
-    sections = [("Summary", [h.text(f"{summary['description']}  Verdict: {summary['verdict'].upper()}, "
-                                    f"{summary['wall_seconds']:.1f} s, engine {summary['engine']}, "
-                                    f"code {summary.get('code', 'sphtest')}."),
-                             h.table(rows, status_column="verdict"),
-                             h.text(table_text, pre=True, folded="the same as printed (plain text)"),
-                             h.links([out_dir / "summary.json", out_dir / "results.csv"], out_dir)])]
-    if summary.get("orders"):
-        sections.append(("Convergence", [h.table(summary["orders"], status_column="verdict")]))
-    if summary.get("figures"):
-        sections.append(("Across cases", suite_figures.page_blocks(out_dir, summary)))
-    for rec in summary["cases"]:
-        case_dir = out_dir / rec["case"]
-        test = rec.get("scene", {}).get("test", "")
-        blocks = []
-        if rec.get("description"):
-            blocks.append(h.text(rec["description"]))
-        if rec.get("error"):
-            blocks.append(h.text(f"error: {rec['error']}"))
-        if rec.get("reference"):
-            blocks.append(h.text(f"Reference: {rec['reference']}"))
-        if rec.get("reason"):  # another code's run: not applicable, hang, crash
-            blocks.append(h.text(f"{rec['verdict']}: {rec['reason']}"))
-            if rec.get("last_lines"):
-                blocks.append(h.text("\n".join(rec["last_lines"]), pre=True))
-        metrics = [{"metric": k, "value": v, "unit": metric_unit(k, test), "max |value|": rec["bounds"].get(k, ""),
-                    "status": ("fail" if k in rec.get("failed", []) else "pass") if k in rec["bounds"] else ""}
-                   for k, v in rec.get("metrics", {}).items() if isinstance(v, (int, float)) or v is None]
-        blocks.append(h.table(metrics, status_column="status"))
-        stages = [{"stage": k, "exit": v["returncode"], "cached": v["cached"], "wall s": v["wall_seconds"],
-                   "cpu s": v["cpu_seconds"], "peak MB": v["max_rss_mb"], "error": v["error"]}
-                  for k, v in rec.get("stages", {}).items()]
-        blocks.append(h.table(stages))
-        pngs = sorted(case_dir.rglob("*.png"), key=lambda p: (p.name == "analytic.png", p.name.endswith(".metrics.png"),
-                                                              str(p)))
-        blocks.append(h.figures(pngs, out_dir, _figure_captions(case_dir)))
-        blocks.append(h.links([case_dir / f for f in rec.get("files", []) if not f.endswith(".png")], out_dir))
-        sections.append((f"{rec['case']}: {rec['verdict']}", blocks))
-    return h.write_page(out_dir / "index.html", f"sphtest suite {summary['suite']}", sections)
+    return rows
+
+
+def _case_blocks(out_dir: Path, rec: dict) -> list:
+    """One case's section: what it is, its metrics and stages, its figures and files."""
+    from ..scoring.plots import metric_unit
+    from . import report_html as h
+
+    case_dir = out_dir / rec["case"]
+    test = rec.get("scene", {}).get("test", "")
+    blocks = []
+    if rec.get("description"):
+        blocks.append(h.text(rec["description"]))
+    if rec.get("error"):
+        blocks.append(h.text(f"error: {rec['error']}"))
+    if rec.get("reference"):
+        blocks.append(h.text(f"Reference: {rec['reference']}"))
+    if rec.get("reason"):  # another code's run: not applicable, hang, crash
+        blocks.append(h.text(f"{rec['verdict']}: {rec['reason']}"))
+        if rec.get("last_lines"):
+            blocks.append(h.text("\n".join(rec["last_lines"]), pre=True))
+    metrics = [{"metric": k, "value": v, "unit": metric_unit(k, test), "max |value|": rec["bounds"].get(k, ""),
+                "status": ("fail" if k in rec.get("failed", []) else "pass") if k in rec["bounds"] else ""}
+               for k, v in rec.get("metrics", {}).items() if isinstance(v, (int, float)) or v is None]
+    blocks.append(h.table(metrics, status_column="status"))
+    stages = [{"stage": k, "exit": v["returncode"], "cached": v["cached"], "wall s": v["wall_seconds"],
+               "cpu s": v["cpu_seconds"], "peak MB": v["max_rss_mb"], "error": v["error"]}
+              for k, v in rec.get("stages", {}).items()]
+    blocks.append(h.table(stages))
+    pngs = sorted(case_dir.rglob("*.png"), key=lambda p: (p.name == "analytic.png", p.name.endswith(".metrics.png"),
+                                                          str(p)))
+    blocks.append(h.figures(pngs, out_dir, _figure_captions(case_dir)))
+    blocks.append(h.links([case_dir / f for f in rec.get("files", []) if not f.endswith(".png")], out_dir))
+    return blocks
