@@ -275,24 +275,15 @@ def relax(pos, box, dim, *, steps, dDelta, damper, kernel=0, n_smooth=None, gamm
     _check_relax(n, steps, dDelta, damper, isentrope_every)
     targets = _parse_stop(stop_at)
     box = tuple(float(b) for b in box)
-    if config is None:
-        n_smooth = default_n_smooth(kernel, dim) if n_smooth is None else float(n_smooth)
-        config = EngineConfig(dim=dim, box=box3(box, dim), kernel=int(kernel), n_smooth=n_smooth,
-                              alpha=alpha, beta=beta, gamma=gamma, velocity_damper=float(damper),
-                              isentropic=True, threads=threads)
-    else:
-        config = EngineConfig(**{**config.__dict__, "velocity_damper": float(damper)})
+    config = _relax_config(config, box, dim, damper, kernel=kernel, n_smooth=n_smooth, gamma=gamma, alpha=alpha,
+                           beta=beta, threads=threads)
     gamma = config.gamma
     if mass is None:
         mass = float(np.prod(box)) / n
     first_u = np.ones(n) if u is None else u
     eng = Engine(pos, vel, mass, first_u, config)
     eng.compute_density()
-    if u0 is None:
-        rho = eng.get("rho")
-        u0 = float(np.mean(eng.get("u") * (rho.mean() / rho) ** (gamma - 1.0)))
-    if u is None:
-        eng.set_u(isentrope_u(eng.get("rho"), u0, gamma))
+    u0 = _start_isentrope(eng, u0, gamma, own_u=u is not None)
 
     same_kernel = config.kernel == 0 and config.n_smooth == MEASURE_NSMOOTH[dim]
 
@@ -317,6 +308,28 @@ def relax(pos, box, dim, *, steps, dDelta, damper, kernel=0, n_smooth=None, gamm
         if targets and _met(targets, row):
             break
     return eng.get("pos")[:, :dim], history, eng
+
+
+def _start_isentrope(eng: Engine, u0: float | None, gamma: float, own_u: bool) -> float:
+    """The target u at mean density (None: the particles' mean entropy's); the particles put on its
+    isentrope unless they start with their own energies."""
+    if u0 is None:
+        rho = eng.get("rho")
+        u0 = float(np.mean(eng.get("u") * (rho.mean() / rho) ** (gamma - 1.0)))
+    if not own_u:
+        eng.set_u(isentrope_u(eng.get("rho"), u0, gamma))
+    return u0
+
+
+def _relax_config(config: EngineConfig | None, box: tuple, dim: int, damper, *, kernel, n_smooth, gamma, alpha,
+                  beta, threads) -> EngineConfig:
+    """The relaxation's engine settings: ``config`` (a parameter file's) with the damper, else from the arguments."""
+    if config is not None:
+        return EngineConfig(**{**config.__dict__, "velocity_damper": float(damper)})
+    n_smooth = default_n_smooth(kernel, dim) if n_smooth is None else float(n_smooth)
+    return EngineConfig(dim=dim, box=box3(box, dim), kernel=int(kernel), n_smooth=n_smooth,
+                        alpha=alpha, beta=beta, gamma=gamma, velocity_damper=float(damper),
+                        isentropic=True, threads=threads)
 
 
 def _met(targets: dict, row: dict) -> bool:
