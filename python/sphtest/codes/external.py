@@ -95,22 +95,8 @@ def run_code(driver: base.Driver, parfile: Path, tokens: list, *, code_paths=(),
         raise UserError(f"--code {driver.name}: {driver.title} reads snapshots only; run the code yourself and "
                         "score its snapshots with `sphtest compare SNAP --ic PREFIX.json`")
     driver.check_options(options or {})
-    run = load_run(parfile, tokens, _threads(threads), sidecar, options)
-    # achOutName (or -o) may name a folder: the code runs in it and sees the bare name, as
-    # pkdgrav3 and SWIFT resolve their own output names against the folder they run in.
-    named = Path(run.outname)
-    folder = (Path.cwd() / named.parent).resolve()
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise UserError(f"{run.par.where('achOutName')}: achOutName {run.outname!r}: cannot make the folder "
-                        f"{folder}: {err.strerror}; expected a folder this user may write") from None
-    run = dataclasses.replace(run, outname=named.name)
-    record = {"sphtest_run": 1, "code": driver.name, "sphtest_version": __version__, "parfile": str(parfile),
-              "outname": run.outname, "threads": run.threads, "options": run.options, "status": None, "reason": "", "exit_code": None,
-              "budget_seconds": budget, "stall_seconds": stall, "binary": None, "version": None, "build": {},
-              "settings": [], "unmapped": [], "last_lines": [], "snapshots": [], "cost": {},
-              "wall_seconds": None, "cpu_seconds": None}
+    run, folder = _in_its_folder(load_run(parfile, tokens, _threads(threads), sidecar, options))
+    record = _new_record(driver, parfile, run, budget, stall)
     path = record_path(folder, run.outname)
 
     def finish(status: str, reason: str = "") -> dict:
@@ -128,13 +114,7 @@ def run_code(driver: base.Driver, parfile: Path, tokens: list, *, code_paths=(),
     record.update(binary=binary.path, binary_source=binary.source, version=binary.version, build=binary.build)
     for old in driver.snapshots(run, folder):  # a previous run's outputs are not this run's
         old.path.unlink(missing_ok=True)
-    plan = driver.prepare(run, binary, folder)
-    record["settings"] = [s.as_dict() for s in plan.settings]
-    record["unmapped"] = plan.warnings()
-    record["argv"] = [str(a) for a in plan.argv]
-    for line in record["unmapped"]:
-        say(f"sphtest: {driver.name}: warning: {line}")
-    say(f"sphtest: running {' '.join(record['argv'])}")
+    plan = _prepared(driver, run, binary, folder, record, say)
     env = dict(os.environ, **plan.env)
     started = time.time()
     outcome = watch.run(plan.argv, folder, env, folder / f"{run.outname}.{driver.name}.out",
@@ -150,6 +130,44 @@ def run_code(driver: base.Driver, parfile: Path, tokens: list, *, code_paths=(),
     say(f"sphtest: {driver.name}: {outcome.status}{': ' + outcome.reason if outcome.reason else ''}; "
         f"{len(record['snapshots'])} snapshots, {outcome.wall_seconds:.1f} s")
     return finish(outcome.status, outcome.reason)
+
+
+def _in_its_folder(run: base.RunInput) -> tuple[base.RunInput, Path]:
+    """(the run with the bare output name, the folder it runs in), the folder made.
+
+    achOutName (or -o) may name a folder: the code runs in it and sees the bare name, as
+    pkdgrav3 and SWIFT resolve their own output names against the folder they run in.
+    """
+    named = Path(run.outname)
+    folder = (Path.cwd() / named.parent).resolve()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise UserError(f"{run.par.where('achOutName')}: achOutName {run.outname!r}: cannot make the folder "
+                        f"{folder}: {err.strerror}; expected a folder this user may write") from None
+    return dataclasses.replace(run, outname=named.name), folder
+
+
+def _new_record(driver: base.Driver, parfile: Path, run: base.RunInput, budget, stall) -> dict:
+    """The run record before the run: every key, the outcome's still empty."""
+    return {"sphtest_run": 1, "code": driver.name, "sphtest_version": __version__, "parfile": str(parfile),
+            "outname": run.outname, "threads": run.threads, "options": run.options, "status": None, "reason": "",
+            "exit_code": None, "budget_seconds": budget, "stall_seconds": stall, "binary": None, "version": None,
+            "build": {}, "settings": [], "unmapped": [], "last_lines": [], "snapshots": [], "cost": {},
+            "wall_seconds": None, "cpu_seconds": None}
+
+
+def _prepared(driver: base.Driver, run: base.RunInput, binary: base.Binary, folder: Path, record: dict,
+              say) -> base.Plan:
+    """The driver's plan for the run, its settings, warnings and command line into ``record`` (and said)."""
+    plan = driver.prepare(run, binary, folder)
+    record["settings"] = [s.as_dict() for s in plan.settings]
+    record["unmapped"] = plan.warnings()
+    record["argv"] = [str(a) for a in plan.argv]
+    for line in record["unmapped"]:
+        say(f"sphtest: {driver.name}: warning: {line}")
+    say(f"sphtest: running {' '.join(record['argv'])}")
+    return plan
 
 
 def read_record(folder: Path, outname: str) -> dict | None:
