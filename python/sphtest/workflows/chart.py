@@ -304,6 +304,27 @@ def default_cost(rows: list[dict]) -> str:
     return FALLBACK_COST
 
 
+def _fronts(usable: list[dict], groups: list, metric: str, cost: str) -> list[int]:
+    """Indices into ``usable`` on the Pareto front of cost against |metric|, one front per scene."""
+    front = []
+    for name in sorted(set(groups)):  # a front per scene: 1D, 2D and 3D runs are not alternatives
+        members = [i for i, g in enumerate(groups) if g == name]
+        front += [members[j] for j in pareto_front([usable[i][cost] for i in members],
+                                                   [abs(usable[i][metric]) for i in members])]
+    return front
+
+
+def _write_tables(out_dir: Path, tables: dict) -> None:
+    """Each non-empty table as ``out_dir/<name>`` CSV (columns: its first row's keys)."""
+    from ..io.atomic import write_text
+
+    for name, table in tables.items():
+        if table:
+            cols = list(table[0])
+            write_text(out_dir / name, ",".join(cols) + "\n" + "".join(
+                ",".join("" if r.get(c) is None else str(r.get(c)) for c in cols) + "\n" for r in table))
+
+
 def make_chart(results, out_dir, metric: str = "L1_rho", cost: str | None = None,
                bounds: list[float] | None = None) -> dict:
     """Figures (pareto.png, convergence.png), CSV tables and index.html for a results table.
@@ -333,11 +354,7 @@ def make_chart(results, out_dir, metric: str = "L1_rho", cost: str | None = None
         return str(row.get("case")) if by_case and row.get("case") else label(row, params)
     labels = [name_of(r) for r in usable]
     groups = [scene_group(r) for r in usable]
-    front = []
-    for name in sorted(set(groups)):  # a front per scene: 1D, 2D and 3D runs are not alternatives
-        members = [i for i, g in enumerate(groups) if g == name]
-        front += [members[j] for j in pareto_front([usable[i][cost] for i in members],
-                                                   [abs(usable[i][metric]) for i in members])]
+    front = _fronts(usable, groups, metric, cost)
     pareto_rows = [dict(scene=groups[i], config=labels[i], **{metric: usable[i][metric], cost: usable[i][cost]})
                    for i in front]
     fits = convergence_groups(rows, params, metric)
@@ -354,11 +371,7 @@ def make_chart(results, out_dir, metric: str = "L1_rho", cost: str | None = None
         figures.append(out_dir / "convergence.png")
     order_rows = [{k: v for k, v in f.items() if not k.startswith("_")} for f in fits]
     text = _report_text(pareto_rows, order_rows, cheap_rows, metric, cost, len(usable))
-    for name, table in (("pareto.csv", pareto_rows), ("convergence.csv", order_rows), ("cheapest.csv", cheap_rows)):
-        if table:
-            cols = list(table[0])
-            write_text(out_dir / name, ",".join(cols) + "\n" + "".join(
-                ",".join("" if r.get(c) is None else str(r.get(c)) for c in cols) + "\n" for r in table))
+    _write_tables(out_dir, {"pareto.csv": pareto_rows, "convergence.csv": order_rows, "cheapest.csv": cheap_rows})
     h.write_page(out_dir / "index.html", f"sphtest chart: {metric} against {cost}", [
         ("Speed against accuracy", [h.figures(figures[:1], out_dir), h.table(pareto_rows)]),
         ("Convergence", [h.figures(figures[1:], out_dir), h.table(order_rows)]),
