@@ -129,6 +129,15 @@ def _expect_table(path, place, value):
     return value
 
 
+def _known_options(path, place, table, allowed) -> dict:
+    """``table``, refused unless it is a table of options in ``allowed``."""
+    _expect_table(path, place, table)
+    bad = sorted(set(table) - set(allowed))
+    if bad:
+        raise UserError(f"{path}: {place}.{bad[0]}: unknown option; expected one of {', '.join(allowed)}")
+    return table
+
+
 def _check_numbers(path, place, table):
     for key, value in table.items():
         if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0:
@@ -195,19 +204,13 @@ def _checked_sources(table: dict, path, place: str) -> tuple[dict | None, dict |
         raise UserError(f"{path}: {place}: both ic and par; expected one source of initial conditions")
     ic = table.get("ic")
     if ic is not None:
-        _expect_table(path, f"{place}.ic", ic)
-        bad = sorted(set(ic) - set(IC_OPTIONS))
-        if bad:
-            raise UserError(f"{path}: {place}.ic.{bad[0]}: unknown option; expected one of {', '.join(IC_OPTIONS)}")
+        _known_options(path, f"{place}.ic", ic, IC_OPTIONS)
         if ic.get("test") not in problems.names():
             raise UserError(f"{path}: {place}.ic.test: {ic.get('test')!r}; expected one of "
                             f"{', '.join(repr(n) for n in problems.names())}")
     relax = table.get("relax")
     if relax is not None:
-        _expect_table(path, f"{place}.relax", relax)
-        bad = sorted(set(relax) - set(RELAX_OPTIONS))
-        if bad:
-            raise UserError(f"{path}: {place}.relax.{bad[0]}: unknown option; expected one of {', '.join(RELAX_OPTIONS)}")
+        _known_options(path, f"{place}.relax", relax, RELAX_OPTIONS)
         if ic is not None or table.get("par") is not None:
             raise UserError(f"{path}: {place}: relax with ic/par; expected a glass case (relax only) "
                             "or an IC case (ic makes and caches its own glasses)")
@@ -216,10 +219,7 @@ def _checked_sources(table: dict, path, place: str) -> tuple[dict | None, dict |
 
 def _checked_compare(table: dict, path, place: str) -> dict:
     """The case's compare options: known keys, snapshots "last", "all" or a list of steps."""
-    compare = _expect_table(path, f"{place}.compare", table.get("compare", {}))
-    bad = sorted(set(compare) - set(COMPARE_KEYS))
-    if bad:
-        raise UserError(f"{path}: {place}.compare.{bad[0]}: unknown option; expected one of {', '.join(COMPARE_KEYS)}")
+    compare = _known_options(path, f"{place}.compare", table.get("compare", {}), COMPARE_KEYS)
     snaps = compare.get("snapshots", "last")
     if not (snaps in ("last", "all") or (isinstance(snaps, list) and all(isinstance(s, int) for s in snaps))):
         raise UserError(f"{path}: {place}.compare.snapshots: {snaps!r}; expected \"last\", \"all\" or a list of steps")
