@@ -1,7 +1,6 @@
 """What the figures draw: the reference the metrics use, a panel with data, own y axes, units, no
 machine paths; and the suite's page fits its width with figures at their own size."""
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -1,11 +1,9 @@
 """sphtest suite: TOML loading, stage measurement, recipe cache, and the smoke suite's verdict."""
 import json
-import os
 import subprocess
 import sys
 import textwrap
 import time
-from pathlib import Path
 
 import pytest
 from conftest import sphtest_env
