@@ -44,7 +44,7 @@ void Particles::list_active() {
   indices_where((int64_t)active.size(), active_list, [&](int64_t i) { return active[i] != 0; });
 }
 
-// Every per-particle array, once: permute and copy_from walk this list (resize sets
+// Every per-particle array, once: permute walks this list (resize sets
 // each array's own starting values). A member missing here would silently not move.
 constexpr auto PARTICLE_ARRAYS = std::make_tuple(
     &Particles::pos, &Particles::vel, &Particles::acc, &Particles::vpred, &Particles::mass, &Particles::ent,
@@ -62,11 +62,6 @@ template <typename F>
 static void for_each_array(Particles& p, F&& f) {
   std::apply([&](auto... m) { (f(p.*m), ...); }, PARTICLE_ARRAYS);
 }
-template <typename F>
-static void for_each_array_pair(Particles& p, const Particles& o, F&& f) {
-  std::apply([&](auto... m) { (f(p.*m, o.*m), ...); }, PARTICLE_ARRAYS);
-}
-
 template <typename A>
 static size_t entries(const A& a) { return (size_t)a.size(); }  // Eigen arrays and vectors alike
 
@@ -94,34 +89,76 @@ static void permute_array(A& a, const std::vector<int64_t>& perm) {
 
 void Particles::permute(const std::vector<int64_t>& perm) {
   for_each_array(*this, [&](auto& a) { permute_array(a, perm); });
-  // Flags moved with their particles; the index lists follow them.
+  list_flags();  // the flags moved with their particles; the index lists follow them
+}
+
+void Particles::list_flags() {
   list_active();
   indices_where((int64_t)needs_density.size(), density_list, [&](int64_t i) { return needs_density[i] != 0; });
 }
 
-void Particles::copy_from(const Particles& o) {
-  if (o.size() != size()) { *this = o; return; }
-  struct Array { char* dst; const char* src; size_t bytes; };
-  std::vector<Array> arrays;
+// The arrays SavedState keeps, each beside its particle array.
+constexpr auto SAVED_ARRAYS = std::make_tuple(
+    std::make_pair(&SavedState::pos, &Particles::pos), std::make_pair(&SavedState::vel, &Particles::vel),
+    std::make_pair(&SavedState::acc, &Particles::acc), std::make_pair(&SavedState::mass, &Particles::mass),
+    std::make_pair(&SavedState::ent, &Particles::ent), std::make_pair(&SavedState::dent, &Particles::dent),
+    std::make_pair(&SavedState::rho, &Particles::rho), std::make_pair(&SavedState::fball, &Particles::fball),
+    std::make_pair(&SavedState::omega, &Particles::omega), std::make_pair(&SavedState::divv, &Particles::divv),
+    std::make_pair(&SavedState::curlv, &Particles::curlv),
+    std::make_pair(&SavedState::dt_courant, &Particles::dt_courant),
+    std::make_pair(&SavedState::dt_accel, &Particles::dt_accel), std::make_pair(&SavedState::rung, &Particles::rung),
+    std::make_pair(&SavedState::iorder, &Particles::iorder), std::make_pair(&SavedState::active, &Particles::active),
+    std::make_pair(&SavedState::needs_density, &Particles::needs_density),
+    std::make_pair(&SavedState::too_large, &Particles::too_large));
+
+#if defined(__x86_64__) && defined(__GLIBCXX__)
+static_assert(sizeof(SavedState) == 312,
+              "SavedState gained or lost a member: list it in SAVED_ARRAYS, then update this size");
+#endif
+
+namespace {
+
+struct Span { char* dst; const char* src; size_t bytes; };
+
+// Every span copied by all threads, each an equal share of their bytes laid end to
+// end: whole arrays in turn left one thread with 2.4x the other's bytes on the 3D
+// tube (pos, vel, acc are 3-vectors).
+void copy_spans(const std::vector<Span>& spans, int64_t n) {
   size_t total = 0;
-  for_each_array_pair(*this, o, [&](auto& dst, const auto& src) {
-    arrays.push_back({(char*)dst.data(), (const char*)src.data(), sizeof(*src.data()) * entries(src)});
-    total += arrays.back().bytes;
-  });
-  // Each thread copies an equal share of the arrays' bytes laid end to end: whole
-  // arrays in turn left one thread with 2.4x the other's bytes on the 3D tube.
-#pragma omp parallel if (size() > PARALLEL_MIN)
+  for (const Span& a : spans) total += a.bytes;
+#pragma omp parallel if (n > PARALLEL_MIN)
   {
     const size_t lo = total * thread_index() / thread_count(), hi = total * (thread_index() + 1) / thread_count();
-    size_t at = 0;  // where the current array starts in the concatenation
-    for (const Array& a : arrays) {
+    size_t at = 0;  // where the current span starts in the concatenation
+    for (const Span& a : spans) {
       const size_t b = std::max(lo, at), e = std::min(hi, at + a.bytes);
       if (b < e) std::memcpy(a.dst + (b - at), a.src + (b - at), e - b);
       at += a.bytes;
     }
   }
-  active_list = o.active_list;
-  density_list = o.density_list;
+}
+
+// One array's copy: a first save allocates (dst = src); later ones, and every
+// restore, find the sizes equal and copy into the buffer already there.
+template <typename A>
+void add_span(A& dst, const A& src, std::vector<Span>& spans) {
+  if (entries(dst) != entries(src)) dst = src;
+  spans.push_back({(char*)dst.data(), (const char*)src.data(), sizeof(*src.data()) * entries(src)});
+}
+
+}  // namespace
+
+void SavedState::save(const Particles& p) {
+  std::vector<Span> spans;
+  std::apply([&](auto... m) { (add_span(this->*(m.first), p.*(m.second), spans), ...); }, SAVED_ARRAYS);
+  copy_spans(spans, p.size());
+}
+
+void SavedState::restore(Particles& p) const {
+  std::vector<Span> spans;
+  std::apply([&](auto... m) { (add_span(p.*(m.second), this->*(m.first), spans), ...); }, SAVED_ARRAYS);
+  copy_spans(spans, p.size());
+  p.list_flags();
 }
 
 void NeighbourLists::resize(int64_t n) {

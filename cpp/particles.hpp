@@ -39,9 +39,28 @@ struct Particles {
   void resize(int64_t n);
   // Reorder every array by perm (new[i] = old[perm[i]]).
   void permute(const std::vector<int64_t>& perm);
-  // *this = o, the arrays copied by all threads (a base step saves its start
-  // state this way; one thread's memcpy was 85 ms of a 128^3 step).
-  void copy_from(const Particles& o);
+  // active_list and density_list from the flags.
+  void list_flags();
+};
+
+// What a base step returns to on a fault or a stop: the arrays the step reads
+// before it writes them. The rest are functions of these at the step's
+// synchronised start (vpred = vel, entpred = ent; rho^(gamma-1), u, P, c and the
+// Balsara factor from rho and ent), derived again by the caller, as a
+// checkpoint's restore derives them: 175 bytes a particle, where a whole copy
+// of the particles was 255.
+struct SavedState {
+  Vec3Array pos, vel, acc;
+  ScalarArray mass, ent, dent, rho, fball, omega, divv, curlv, dt_courant, dt_accel;
+  IntArray rung;
+  IndexArray iorder;
+  std::vector<uint8_t> active, needs_density, too_large;
+
+  int64_t size() const { return mass.size(); }
+  // Copied by all threads (one thread's memcpy of every array was 85 ms of a 128^3 step).
+  void save(const Particles& p);
+  // Back into p's own buffers (the same size: numpy views stay valid), its lists from the flags.
+  void restore(Particles& p) const;
 };
 
 // Neighbour lists of the current substep, kept apart from the particle state

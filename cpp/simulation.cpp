@@ -255,8 +255,8 @@ void Simulation::restore_and_throw(const std::string& msg) {
 
 void Simulation::restore_saved() {
   if (saved_valid_ && saved_.size() == p_.size()) {
-    // Same sizes, so every array is copied into its existing buffer: numpy views stay valid.
-    p_ = saved_;
+    saved_.restore(p_);
+    derive_thermo();
     drift_.clear();  // the start of the step: nothing owed
     time_ = saved_time_;
     next_rung_ready_ = false;
@@ -357,12 +357,21 @@ void Simulation::set_vel(const Vec3Array& vel) {
   next_rung_ready_ = false;
 }
 
-void Simulation::restore(double time, int64_t steps) {
-  set_cell_width();  // as the run had it after its last step (the constructor saw guessed supports)
-  // Not checkpointed: derived from rho as the density pass derives it (the same bits).
-  for (int64_t i = 0; i < p_.size(); ++i) p_.rho_gm1[i] = eos_.rho_factor(p_.rho[i]);
+void Simulation::derive_thermo() {
+  const int64_t n = p_.size();
   p_.vpred = p_.vel;
   p_.entpred = p_.ent;
+#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
+  for (int64_t i = 0; i < n; ++i) {
+    p_.rho_gm1[i] = eos_.rho_factor(p_.rho[i]);
+    update_thermo(p_, eos_, i);
+  }
+}
+
+void Simulation::restore(double time, int64_t steps) {
+  set_cell_width();  // as the run had it after its last step (the constructor saw guessed supports)
+  // Not checkpointed: derived as the density pass and the closing kicks derive them (the same bits).
+  derive_thermo();
   time_ = time;
   steps_ = steps;
   ent_ready_ = density_ready_ = forces_ready_ = true;
@@ -490,7 +499,7 @@ StepStats Simulation::step(double dDelta) {
     forces_ready_ = true;
   }
   // Saved with its forces, so that a restored state is one a step starts from.
-  saved_.copy_from(p_);
+  saved_.save(p_);
   saved_valid_ = true;
   saved_time_ = time_;
   // Rungs from the criteria at the synchronised start, then the neighbour limiter:

@@ -101,6 +101,9 @@ class Simulation {
                       const std::vector<uint32_t>* openers, StepEnds& ends, int64_t Tn, double dt,
                       double dDelta, double damp_rate, int64_t& shortest, int64_t& longest);
   void restore_saved();  // back to the state at the start of the base step
+  // vpred, entpred, rho^(gamma-1), u, P, c and Balsara from the saved or checkpointed
+  // arrays, at a synchronised point (the same bits as the passes that wrote them).
+  void derive_thermo();
   void restore_and_throw(const std::string& msg);
   void sort_by_cell();
   void set_cell_width();  // 2 x the median fBall
@@ -114,7 +117,7 @@ class Simulation {
   Kernel kernel_;
   IdealGas eos_;
   Particles p_;
-  Particles saved_;  // the state at the start of the base step (guards restore it)
+  SavedState saved_;  // the state at the start of the base step (guards restore it)
   bool saved_valid_ = false;  // saved_ is the current step's start
   NeighbourLists nb_;
   ForceScratch force_scratch_;
