@@ -176,17 +176,39 @@ def evaluate_goals(rows, peers=None, alternated=(), process_pairs=(), memory=Non
     ``blast_memory``'s result (None: not measured, ``--quick``). ``code_table``: the peer
     table (``code_peers``; None: no SWIFT goal).
     """
-    out = []
-    s1, s2 = find(rows, "sod3d-", 1), find(rows, "sod3d-", 2)
-    us1 = _median(s1, "us_per_update")
-    us2 = _median(s2, "us_per_update")
-    out.append({"goal": "3D Sod tube (18432, nSmooth 48), us/update, 1 thread", "target": f"<= {GOALS['sod3d_us_1thread']}",
-                "measured": us1, "met": None if us1 is None else us1 <= GOALS["sod3d_us_1thread"],
-                "reference": f"SWIFT {REFERENCE['SWIFT']['sod3d_us_1thread']}; the loops alone "
-                             f"{REFERENCE['loops']['sod3d_us_1thread']}"})
+    out = [tube_goal(rows), speedup_goal(rows, alternated, process_pairs)]
+    busy = busy_core_goal(alternated)
+    if busy:
+        out.append(busy)
+    out += [pysph_goal(peers), sod1d_goal(rows), flatness_goal(rows, alternated)]
+    if code_table is not None:
+        out.append(swift_goal(code_table))
+    if memory is not None:
+        out.append(memory_goal(memory))
+    return out
+
+
+def _goal(goal: str, key: str, measured, reference: str, at_most: bool = True, shown=None) -> dict:
+    """One row: met when ``measured`` is within GOALS[key] (at most, or at least)."""
+    target = GOALS[key]
+    met = None if measured is None else (measured <= target if at_most else measured >= target)
+    return {"goal": goal, "target": f"{'<=' if at_most else '>='} {shown or target}", "measured": measured,
+            "met": met, "reference": reference}
+
+
+def tube_goal(rows) -> dict:
+    us1 = _median(find(rows, "sod3d-", 1), "us_per_update")
+    return _goal("3D Sod tube (18432, nSmooth 48), us/update, 1 thread", "sod3d_us_1thread", us1,
+                 f"SWIFT {REFERENCE['SWIFT']['sod3d_us_1thread']}; the loops alone "
+                 f"{REFERENCE['loops']['sod3d_us_1thread']}")
+
+
+def speedup_goal(rows, alternated, process_pairs) -> dict:
+    """The ratio within each round of the alternated windows (the host's drift cancels);
+    the separate processes' ratio only where there was no alternated run."""
+    us1 = _median(find(rows, "sod3d-", 1), "us_per_update")
+    us2 = _median(find(rows, "sod3d-", 2), "us_per_update")
     separate = us1 / us2 if us1 and us2 else None
-    # The ratio within each round of the alternated windows (the host's drift cancels);
-    # the separate processes' ratio only where there was no alternated run.
     paired = round_ratios(alternated, "sod3d-", 1, 2)
     speed = statistics.median(paired) if paired else separate
     how = (f"median of {len(paired)} alternated rounds {', '.join(f'{x:.2f}' for x in paired)}; separate processes "
@@ -200,46 +222,51 @@ def evaluate_goals(rows, peers=None, alternated=(), process_pairs=(), memory=Non
     if pair_ratios:
         how += (f"; {len(pair_ratios)} pairs of processes back to back: median {statistics.median(pair_ratios):.2f} "
                 f"({', '.join(f'{x:.2f}' for x in pair_ratios)})")
-    out.append({"goal": "3D Sod tube, 2-thread speed-up", "target": f">= {GOALS['sod3d_speedup_2threads']}",
-                "measured": speed, "met": None if speed is None else speed >= GOALS["sod3d_speedup_2threads"],
-                "reference": f"{how}; SWIFT {REFERENCE['SWIFT']['sod3d_us_1thread'] / REFERENCE['SWIFT']['sod3d_us_2threads']:.2f}"
-                             f" ({REFERENCE['SWIFT']['sod3d_us_2threads']} us on 2 threads)"})
+    swift = REFERENCE["SWIFT"]
+    return _goal("3D Sod tube, 2-thread speed-up", "sod3d_speedup_2threads", speed,
+                 f"{how}; SWIFT {swift['sod3d_us_1thread'] / swift['sod3d_us_2threads']:.2f}"
+                 f" ({swift['sod3d_us_2threads']} us on 2 threads)", at_most=False)
+
+
+def busy_core_goal(alternated) -> dict | None:
     busy = round_ratios(alternated, "sod3d-", 1, 2, busy_core=True)
-    if busy:
-        row = find(alternated, "sod3d-", 2, busy_core=True)
-        speed = statistics.median(busy)
-        out.append({"goal": "3D Sod tube, 2-thread speed-up beside a busy core (a loop pinned to one core)",
-                     "target": f">= {GOALS['sod3d_speedup_busy_core']}", "measured": speed,
-                     "met": speed >= GOALS["sod3d_speedup_busy_core"],
-                     "reference": f"median of {len(busy)} alternated rounds {', '.join(f'{x:.2f}' for x in busy)}; "
-                                  f"load average {row['load_before'][0]:.1f} before; OpenMP wait: "
-                                  f"{row.get('wait_policy') or 'sphtest default'}"})
+    if not busy:
+        return None
+    row = find(alternated, "sod3d-", 2, busy_core=True)
+    return _goal("3D Sod tube, 2-thread speed-up beside a busy core (a loop pinned to one core)",
+                 "sod3d_speedup_busy_core", statistics.median(busy),
+                 f"median of {len(busy)} alternated rounds {', '.join(f'{x:.2f}' for x in busy)}; "
+                 f"load average {row['load_before'][0]:.1f} before; OpenMP wait: "
+                 f"{row.get('wait_policy') or 'sphtest default'}", at_most=False)
+
+
+def pysph_goal(peers) -> dict:
     ratio = None
     if peers:
         tube = next((p for p in peers.get("scenes", []) if p.get("scene_kind") == "sod3d" and "ratio" in p), None)
         ratio = tube["ratio"] if tube else None
-    out.append({"goal": "3D Sod tube, PySPH us/particle-step over sphtest us/update (same IC, same run, 1 thread)",
-                "target": f">= {GOALS['sod3d_vs_pysph']}", "measured": ratio,
-                "met": None if ratio is None else ratio >= GOALS["sod3d_vs_pysph"],
-                "reference": f"PySPH 1.0b2 published {REFERENCE['PySPH 1.0b2']['sod3d_us_per_particle_step']} us"})
-    d1_row = find(rows, "sod1d-", 1)
-    d1 = _median(d1_row, "us_per_update")
-    d1_windows = d1_row["us_per_update"].get("values", []) if d1_row else []
-    how = (f"median of {len(d1_windows)} windows in one process ({min(d1_windows):.3g}-{max(d1_windows):.3g}); "
-           if d1_windows else "")
-    out.append({"goal": "1D Sod (800 + 100), us/update, 1 thread", "target": f"<= {GOALS['sod1d_us']}",
-                "measured": d1, "met": None if d1 is None else d1 <= GOALS["sod1d_us"],
-                "reference": f"{how}SWIFT {REFERENCE['SWIFT']['sod1d_us']}; "
-                             f"PySPH {REFERENCE['PySPH 1.0b2']['sod1d_us_per_particle_step']} (720)"})
+    return _goal("3D Sod tube, PySPH us/particle-step over sphtest us/update (same IC, same run, 1 thread)",
+                 "sod3d_vs_pysph", ratio,
+                 f"PySPH 1.0b2 published {REFERENCE['PySPH 1.0b2']['sod3d_us_per_particle_step']} us", at_most=False)
+
+
+def sod1d_goal(rows) -> dict:
+    row = find(rows, "sod1d-", 1)
+    windows = row["us_per_update"].get("values", []) if row else []
+    how = f"median of {len(windows)} windows in one process ({min(windows):.3g}-{max(windows):.3g}); " if windows else ""
+    return _goal("1D Sod (800 + 100), us/update, 1 thread", "sod1d_us", _median(row, "us_per_update"),
+                 f"{how}SWIFT {REFERENCE['SWIFT']['sod1d_us']}; "
+                 f"PySPH {REFERENCE['PySPH 1.0b2']['sod1d_us_per_particle_step']} (720)")
+
+
+def flatness_goal(rows, alternated) -> dict:
+    """(max/min - 1) of the lattices' cost per update over their sizes, within each alternated round."""
     costs = {}
     for side in (16, 32, 64):
         r = find(rows, f"lattice-{side}^3-ns32", 1)
         if r:
             costs[side] = _median(r, "us_per_update")
-    separate = None
-    if 16 in costs and len(costs) > 1:
-        separate = max(costs.values()) / min(costs.values()) - 1.0
-    # Within each alternated round, (max/min - 1) over the sizes; their median.
+    separate = max(costs.values()) / min(costs.values()) - 1.0 if 16 in costs and len(costs) > 1 else None
     lattices = [r for r in alternated if "error" not in r and r["scene"].startswith("lattice-") and r["threads"] == 1]
     rounds = list(zip(*[r["per_round"] for r in lattices])) if len(lattices) > 1 else []
     flats = [max(v) / min(v) - 1.0 for v in rounds]
@@ -251,19 +278,16 @@ def evaluate_goals(rows, peers=None, alternated=(), process_pairs=(), memory=Non
     medians = ", ".join(f"{r['us_per_update']['median']:.2f}" for r in lattices)
     how = (f"median of {len(flats)} alternated rounds {', '.join(f'{x:.0%}' for x in flats)} "
            f"(medians {medians} us); separate processes {_g(separate, '{:.0%}')}: " if flats else "separate processes: ")
-    out.append({"goal": f"O(N): lattice nSmooth 32, 1 thread, us/update {span}: (max/min - 1)",
-                "target": f"<= {GOALS['on_flatness']:.0%}", "measured": flat,
-                "met": None if flat is None else flat <= GOALS["on_flatness"],
-                "reference": how + ", ".join(f"{k}^3: {v:.2f} us" for k, v in costs.items()) + large})
-    if code_table is not None:
-        out.append(swift_goal(code_table))
-    if memory is not None:
-        bpp = memory.get("engine_bytes_per_particle")
-        out.append({"goal": "thesis's 128^3 blast: the engine's bytes per particle", "target": f"<= {GOALS['blast128_bytes']}",
-                    "measured": bpp, "met": None if bpp is None else bpp <= GOALS["blast128_bytes"],
-                    "reference": f"RSS after {memory.get('steps')} steps less before the engine, "
-                                 f"peak {memory.get('peak_rss_bytes', 0) / 2**30:.2f} GiB (`sedov_thesis.py`)"})
-    return out
+    return _goal(f"O(N): lattice nSmooth 32, 1 thread, us/update {span}: (max/min - 1)", "on_flatness", flat,
+                 how + ", ".join(f"{k}^3: {v:.2f} us" for k, v in costs.items()) + large,
+                 shown=f"{GOALS['on_flatness']:.0%}")
+
+
+def memory_goal(memory: dict) -> dict:
+    return _goal("thesis's 128^3 blast: the engine's bytes per particle", "blast128_bytes",
+                 memory.get("engine_bytes_per_particle"),
+                 f"RSS after {memory.get('steps')} steps less before the engine, "
+                 f"peak {memory.get('peak_rss_bytes', 0) / 2**30:.2f} GiB (`sedov_thesis.py`)")
 
 
 def code_peers(path: Path = HERE / "results" / "code_peers.json") -> dict | None:
@@ -276,19 +300,16 @@ def code_peers(path: Path = HERE / "results" / "code_peers.json") -> dict | None
 
 def swift_goal(table: dict | None) -> dict:
     """sphtest's CPU us/update on the 3D tube over the fastest SWIFT scheme's, from the peer table."""
-    goal = {"goal": "3D Sod tube, sphtest's CPU us/update over SWIFT's (same IC, t = 0.6, 1 thread)",
-            "target": f"<= {GOALS['sod3d_vs_swift']}", "measured": None, "met": None,
-            "reference": "no `results/code_peers.json`: run `code_peers.py`"}
     rows = [r for r in (table or {}).get("rows", []) if r.get("scene") == "sod-3d" and r.get("cpu_us_per_update")]
     ours = next((r for r in rows if r["code"] == "sphtest"), None)
     swift = sorted((r for r in rows if r["code"].startswith("swift")), key=lambda r: r["cpu_us_per_update"])
-    if ours and swift:
-        ratio = ours["cpu_us_per_update"] / swift[0]["cpu_us_per_update"]
-        date = (table.get("meta") or {}).get("date", "")
-        goal.update(measured=ratio, met=ratio <= GOALS["sod3d_vs_swift"],
-                    reference=f"`code_peers.py` {date}: sphtest {ours['cpu_us_per_update']:.2f} us, "
-                              + ", ".join(f"{r['code']} {r['cpu_us_per_update']:.2f}" for r in swift))
-    return goal
+    goal = "3D Sod tube, sphtest's CPU us/update over SWIFT's (same IC, t = 0.6, 1 thread)"
+    if not (ours and swift):
+        return _goal(goal, "sod3d_vs_swift", None, "no `results/code_peers.json`: run `code_peers.py`")
+    date = (table.get("meta") or {}).get("date", "")
+    return _goal(goal, "sod3d_vs_swift", ours["cpu_us_per_update"] / swift[0]["cpu_us_per_update"],
+                 f"`code_peers.py` {date}: sphtest {ours['cpu_us_per_update']:.2f} us, "
+                 + ", ".join(f"{r['code']} {r['cpu_us_per_update']:.2f}" for r in swift))
 
 
 def blast_memory(steps: int = 2, timeout: float = 1800) -> dict:
