@@ -16,7 +16,6 @@ relaxation and no glass cache. 1D tubes are exact lattices, as sphtest's ICs are
 """
 from __future__ import annotations
 
-import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path

@@ -5,7 +5,6 @@ import textwrap
 from pathlib import Path
 
 import numpy as np
-import pytest
 from conftest import sphtest_env
 
 from sphtest.io import cache

@@ -1,9 +1,7 @@
 """sphtest chart: Pareto fronts, convergence orders and cheapest-within-bound on constructed tables."""
 import csv
-import os
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -1,6 +1,5 @@
 """``sphtest ic``: the triple it writes, that it runs from its folder, and its errors."""
 import json
-import os
 
 import numpy as np
 import pytest

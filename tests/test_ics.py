@@ -1,5 +1,4 @@
 """Sod and Sedov ICs: the thesis's numbers from the layouts, and small generated ICs."""
-import math
 
 import numpy as np
 import pytest

@@ -139,5 +139,5 @@ def test_a_value_outside_its_domain_is_refused_by_check_and_run_alike(tmp_path, 
     # from the command line too, with the place named so
     value = line.split("=", 1)[1].strip()
     got = one_line_error(capsys, ["check", str(sod_1d(tmp_path)), "--set", f"{name}={value}"])
-    assert got.startswith(f"sphtest: error: command line") and f"parameter '{name}' must be {expected}" in got
+    assert got.startswith("sphtest: error: command line") and f"parameter '{name}' must be {expected}" in got
     assert not list(tmp_path.glob("sod1d.0*"))

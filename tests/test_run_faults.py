@@ -177,7 +177,7 @@ def test_overwrite_and_restart_pass_a_killed_runs_lockfile(tmp_path, monkeypatch
     par = sod_1d(tmp_path, bOverwrite=0)
     (tmp_path / ".lockfile").write_text("sod1d\n")
     line = one_line_error(capsys, ["run", str(par), "-q"])
-    assert line == (f"sphtest: error: .lockfile: an earlier run of 'sod1d' here did not finish (killed?) and left "
+    assert line == ("sphtest: error: .lockfile: an earlier run of 'sod1d' here did not finish (killed?) and left "
                     "its lockfile; expected none: continue that run with --restart, delete the lockfile, or set "
                     "bOverwrite = 1 (pkdgrav3's rule)")
     assert not list(tmp_path.glob("sod1d.0*"))

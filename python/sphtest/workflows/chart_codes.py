@@ -10,8 +10,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from .chart import load_table, pareto_front
 from .. import codes
 from ..errors import UserError
