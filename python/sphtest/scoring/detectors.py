@@ -267,8 +267,9 @@ def pairing(pos, box, dim=None, fball=None, spacing=None, fraction: float = 0.4,
         x = np.mod(x + 0.5 * np.asarray(box), box)
         # cKDTree wants coordinates strictly inside [0, L).
         x = np.where(x >= box, x - np.asarray(box), x)
-    # Sliding-midpoint splits: the same exact nearest neighbours, built 4x faster than
-    # median splits (1.25 s against 0.32 s for 128^3 particles; the query 15 % faster).
+    # Sliding-midpoint splits: the same exact nearest neighbours, the tree built 2-4x
+    # faster than with median splits (a 128^3 blast snapshot: 0.8 s against 2.1 s),
+    # queried as fast within the noise.
     tree = cKDTree(x, boxsize=box if periodic else None, balanced_tree=False, compact_nodes=False)
     dist, _ = tree.query(x, k=2, workers=thread_ceiling())  # as many threads as an engine would take
     nn = dist[:, 1]
