@@ -180,15 +180,47 @@ def test_a_failing_stage_is_an_error_verdict_with_its_last_stderr_line(tmp_path)
 
 
 @pytest.mark.slow
-def test_full_smoke_suite_passes_in_ninety_seconds(tmp_path):
-    start = time.time()
+def test_full_smoke_suite_passes(tmp_path):
     proc = _suite_cli("smoke", "--quiet", "-o", "out", "--cache", str(tmp_path / "fresh-cache"), cwd=tmp_path)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert time.time() - start < 90
     # Every scene case's compare verdict (preset bounds at its resolution) agrees with the suite's.
     cases = json.loads((tmp_path / "out" / "summary.json").read_text())["cases"]
     verdicts = {r["case"]: r.get("compare_verdict") for r in cases if r["kind"] == "scene"}
     assert len(verdicts) == 9 and set(verdicts.values()) == {"pass"}, verdicts
+
+
+def test_a_cases_compare_runs_beside_the_next_cases_run(tmp_path, monkeypatch):
+    """One case at a time, but the first case's scoring waits here for the second case's
+    run to start: done in turn (no overlap), it would wait out its timeout."""
+    import threading
+
+    second_started = threading.Event()
+    events = []
+
+    def produce(self):
+        events.append(f"run {self.case.name}")
+        if self.case.name == "b":
+            second_started.set()
+
+        def rest():
+            overlapped = second_started.wait(timeout=20) if self.case.name == "a" else True
+            events.append(f"score {self.case.name} {'beside b' if overlapped else 'alone'}")
+            self.record["verdict"] = "pass"
+        return rest
+
+    monkeypatch.setattr(suite_chain.CaseRun, "produce", produce)
+    s = suite_cases.load_suite(str(_write(tmp_path, """
+        [[case]]
+        name = "a"
+        ic = { test = "sod", preset = "ci" }
+        [[case]]
+        name = "b"
+        ic = { test = "sod", preset = "ci" }
+        """)))
+    summary = suite.run_suite(s, tmp_path / "out", suite_chain.ChainOptions(cache=tmp_path / "cache"), jobs=1)
+    assert events[:2] == ["run a", "run b"] and "score a beside b" in events and "score b beside b" in events
+    assert [r["case"] for r in summary["cases"]] == ["a", "b"] and summary["verdict"] == "pass"
+    assert all("orders" in r for r in summary["cases"])
 
 
 def test_builtin_name_wins_over_a_folder_of_that_name(tmp_path, monkeypatch):

@@ -18,7 +18,7 @@ from .. import __version__
 from ..engine.threads import available_cores, fit_jobs
 from ..errors import UserError
 from .suite_cases import Case, Suite
-from .suite_chain import ChainOptions, run_case
+from .suite_chain import ChainOptions, run_case, start_case
 from .suite_report import case_line, write_results
 
 
@@ -99,8 +99,7 @@ def run_suite(suite: Suite, out_dir, options: ChainOptions, only: list[str] | No
     if watch is not None:
         watch.start(len(cases))
 
-    def one(case: Case) -> dict:
-        rec = run_case(case, out_dir / case.name, options, watch)
+    def done(case: Case, rec: dict) -> dict:
         rec["orders"] = case.orders
         if watch is not None:
             watch.write(case_line(rec))
@@ -108,10 +107,15 @@ def run_suite(suite: Suite, out_dir, options: ChainOptions, only: list[str] | No
         return rec
 
     if jobs == 1:
-        records = [one(c) for c in cases]
+        # One case at a time, but a case's compare and analytic (one core, a minute for
+        # a 128^3 blast's snapshots) run beside the next case's ic and run.
+        with ThreadPoolExecutor(max_workers=1) as scorer:
+            pending = [start_case(c, out_dir / c.name, options, watch, scorer, on_done=lambda rec, c=c: done(c, rec))
+                       for c in cases]
+            records = [f.result() for f in pending]
     else:
         with ThreadPoolExecutor(max_workers=jobs) as pool:
-            records = list(pool.map(one, cases))
+            records = list(pool.map(lambda c: done(c, run_case(c, out_dir / c.name, options, watch)), cases))
     orders = ladder_orders(records)
     verdict = "pass"
     if any(r["verdict"] == "error" for r in records):

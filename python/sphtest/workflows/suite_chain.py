@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import time
+from concurrent.futures import Future
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -329,6 +330,10 @@ class CaseRun:
 
     def scene_chain(self) -> None:
         """ic -> check -> run -> compare (-> analytic)."""
+        self.produce()()
+
+    def produce(self):
+        """ic -> check -> run; returns the rest of the chain (compare, analytic) to call."""
         parfile, sidecar, sets = self.initial_conditions()
         scene = self.read_scene(sidecar)
         set_args = []
@@ -336,7 +341,12 @@ class CaseRun:
             set_args += ["--set", f"{key}={_set_value(value)}"]
         if self.case.check:
             self.stage("check", sphtest_argv("check", parfile, *set_args, "--json"))
-        last = self.compare(self.run(parfile, set_args), sidecar)[-1]
+        chosen = self.run(parfile, set_args)
+        return lambda: self.score(chosen, sidecar, scene)
+
+    def score(self, chosen: list[Path], sidecar: Path, scene: dict) -> None:
+        """compare (-> analytic) of the run's chosen snapshots."""
+        last = self.compare(chosen, sidecar)[-1]
         if self.case.analytic:
             t = last.get("header_time", last.get("time"))
             self.stage("analytic", sphtest_argv("analytic", scene.get("test"), "--time", repr(float(t)), "--ic",
@@ -353,11 +363,44 @@ def run_case(case: Case, case_dir, options: ChainOptions, watch=None) -> dict:
     ``watch`` (a ``sphtest.progress.Progress``) is told which stage runs, and for
     the run stage its step.
     """
+    return start_case(case, case_dir, options, watch, scorer=None).result()
+
+
+def start_case(case: Case, case_dir, options: ChainOptions, watch=None, scorer=None, on_done=None) -> Future:
+    """``run_case`` up to its run; the rest (compare, analytic, the record) handed to the
+    ``scorer`` executor when given, so that the next case's chain can start meanwhile.
+    Returns the future of the record (done already without a scorer), which
+    ``on_done(record)`` (if given) has seen before the future holds it."""
     chain = CaseRun(case, case_dir, options, watch)
+    seen = on_done or (lambda record: record)
+
+    def ended(error: str = "") -> Future:
+        done = Future()
+        done.set_result(seen(chain.finish(error)))
+        return done
+
     try:
-        chain.glass() if case.kind == "glass" else chain.scene_chain()
+        if case.kind == "glass":
+            chain.glass()
+            return ended()
+        rest = chain.produce()
     except StageFailed as failed:
-        return chain.finish(str(failed))
+        return ended(str(failed))
     except suite_codes.RunEnded:  # not applicable, hang, crash: the verdict is set, the suite goes on
-        pass
-    return chain.finish()
+        return ended()
+
+    def score_and_finish() -> dict:
+        error = ""
+        try:
+            rest()
+        except StageFailed as failed:
+            error = str(failed)
+        except suite_codes.RunEnded:
+            pass
+        return seen(chain.finish(error))
+
+    if scorer is None:
+        done = Future()
+        done.set_result(score_and_finish())
+        return done
+    return scorer.submit(score_and_finish)
