@@ -12,6 +12,7 @@
 
 #include "config.hpp"
 #include "particles.hpp"
+#include "simd/lanes.hpp"
 
 namespace sph {
 
@@ -126,9 +127,11 @@ void CellList::max_filter(std::vector<T>& f, int reach) const {
 
 // The minimum image of a difference d along an axis of length L (|d| < 3L/2):
 // a shift, not rounding, which is exact and cheaper; as selects, it vectorises.
-inline double min_image(double d, double L) {
+// On any lane type (simd/lanes.hpp).
+template <typename T>
+inline T min_image(T d, double L) {
   const double half = 0.5 * L;
-  return d > half ? d - L : (d < -half ? d + L : d);
+  return select(d > half, d - L, select(d < -half, d + L, d));
 }
 
 // Minimum-image separation along each periodic axis (positions inside the box).

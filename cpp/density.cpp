@@ -9,6 +9,7 @@
 
 #include "cell_batch.hpp"
 #include "drift.hpp"
+#include "hydro/iact.hpp"
 #include "neighbours.hpp"
 
 namespace sph {
@@ -20,16 +21,6 @@ void guess_fball(Particles& p, const Config& cfg) {
   const double H0 = std::pow(cfg.n_smooth / (ball_volume(cfg.dim, 1.0) * number_density), 1.0 / cfg.dim);
   for (int64_t i = 0; i < p.size(); ++i)
     if (!(p.fball[i] > 0)) p.fball[i] = H0;
-}
-
-void update_thermo(Particles& p, const IdealGas& eos, int64_t i) {
-  const double u = eos.u_from_ent_f(p.entpred[i], p.rho_gm1[i]);
-  p.u[i] = u;
-  p.pressure[i] = eos.pressure(p.rho[i], u);
-  p.sound[i] = eos.sound_speed(u);
-  // Balsara (1995) switch: ~1 in compression, ~0 in shear.
-  const double adiv = std::fabs(p.divv[i]);
-  p.balsara[i] = adiv / (adiv + p.curlv[i] + 1e-4 * p.sound[i] / (0.5 * p.fball[i]) + 1e-300);
 }
 
 namespace {
@@ -182,7 +173,7 @@ struct Solver {
       for (int l = 0; l < LANES; ++l) {
         const int64_t c = c0 + l;
         const bool in = r2[c] < H2;  // the membership test of every list: r^2 < H^2
-        const double q = in ? r[c] * iH : 1.0;
+        const double q = kernel_q(in, r[c], iH);
         double w, dw;
         kernel_w_dw<KT>(q, w, dw);  // zero at q >= 1
         swl[l] += w;
@@ -261,9 +252,9 @@ struct Solver {
     p.fball[i] = H;
     p.too_large[i] = too_large;
     // Density, grad-h term, velocity divergence and curl from the kept kernel values.
-    const double iH = 1.0 / H, C = K.norm * K.inv_pow(H);
+    const double iH = 1.0 / H;
     const double* vi = &p.vpred(i, 0);
-    double rho = 0, drho = 0, dv = 0, cv0 = 0, cv1 = 0, cv2 = 0;
+    DensitySums<> sums;
     const double H2 = H * H;
     {
       // Appended to this thread's arena, branch-free: whether r^2 < H^2 is unpredictable.
@@ -300,37 +291,24 @@ struct Solver {
         for (int l = 0; l < LANES; ++l) {
           const int64_t c = c0 + l;
           const uint32_t j = s.j[c];
-          const double m = mass[j], w = s.w[c], dw = s.dw[c], r = s.r[c];
-          const bool in = s.r2[c] < H2;
-          l_rho[l] += m * w;
-          l_drho[l] += m * kernel_dH_term(dim, in ? r * iH : 1.0, w, dw);
-          // m grad_i W / (C / H^(d+1)) = g * d; nothing from i itself (r = 0).
-          const double g = (in && r > 0) ? m * dw / r : 0.0;
-          const double dvx = vp[3 * j] - vi[0], dvy = vp[3 * j + 1] - vi[1], dvz = vp[3 * j + 2] - vi[2];
-          const double ex = s.dx[c], ey = s.dy[c], ez = s.dz[c];
-          l_dv[l] += g * (dvx * ex + dvy * ey + dvz * ez);
-          l_c0[l] += g * (dvy * ez - dvz * ey);
-          l_c1[l] += g * (dvz * ex - dvx * ez);
-          l_c2[l] += g * (dvx * ey - dvy * ex);
+          const DensitySums<double> t =
+              density_pair(dim, mass[j], s.w[c], s.dw[c], s.r[c], s.r2[c] < H2, iH, s.dx[c], s.dy[c], s.dz[c],
+                           vp[3 * j] - vi[0], vp[3 * j + 1] - vi[1], vp[3 * j + 2] - vi[2]);
+          l_rho[l] += t.rho;
+          l_drho[l] += t.drho;
+          l_dv[l] += t.divv;
+          l_c0[l] += t.curl[0];
+          l_c1[l] += t.curl[1];
+          l_c2[l] += t.curl[2];
         }
       }
       for (int l = 0; l < LANES; ++l) {
-        rho += l_rho[l]; drho += l_drho[l]; dv += l_dv[l];
-        cv0 += l_c0[l]; cv1 += l_c1[l]; cv2 += l_c2[l];
+        sums.rho += l_rho[l]; sums.drho += l_drho[l]; sums.divv += l_dv[l];
+        sums.curl[0] += l_c0[l]; sums.curl[1] += l_c1[l]; sums.curl[2] += l_c2[l];
       }
     }
     interactions += count;
-    rho *= C;
-    drho *= -C * iH;
-    const double gC = C * iH;
-    dv *= gC; cv0 *= gC; cv1 *= gC; cv2 *= gC;
-    const double omega = too_large ? 1.0 : 1.0 + H / (dim * rho) * drho;
-    p.rho[i] = rho;
-    p.rho_gm1[i] = eos.rho_factor(rho);
-    p.omega[i] = omega;
-    p.divv[i] = dv / (rho * omega);
-    p.curlv[i] = std::sqrt(cv0 * cv0 + cv1 * cv1 + cv2 * cv2) / (rho * omega);
-    update_thermo(p, eos, i);
+    finish_density(p, eos, i, sums, H, K.norm * K.inv_pow(H), dim, too_large);
   }
 
   template <int KT>

@@ -37,9 +37,6 @@ DensityResult compute_density(Particles& p, NeighbourLists& nb, const CellList& 
 // current. With a drift, the cells the marking reads are first brought to the current time.
 void mark_density_needs(Particles& p, const CellList& cells, Drift* drift = nullptr);
 
-// u, P, c and the Balsara factor of particle i from its predicted thermal variable.
-void update_thermo(Particles& p, const IdealGas& eos, int64_t i);
-
 // A first guess of H from the mean number density, for particles with fball <= 0.
 void guess_fball(Particles& p, const Config& cfg);
 

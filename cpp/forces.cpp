@@ -15,45 +15,45 @@ namespace sph {
 
 namespace {
 
-ForceRecord record_of(const Particles& p, const Kernel& K, int64_t i) {
-  ForceRecord r;
-  for (int k = 0; k < 3; ++k) { r.x[k] = p.pos(i, k); r.v[k] = p.vpred(i, k); }
-  r.m = p.mass[i];
-  r.rho = p.rho[i];
-  r.H = p.fball[i];
-  r.iH = 1.0 / r.H;
-  r.gradC = K.norm * K.inv_pow(r.H) * r.iH;
-  r.A = p.pressure[i] / (p.omega[i] * p.rho[i] * p.rho[i]);
-  r.c = p.sound[i];
-  r.u = p.u[i];
-  r.P = p.pressure[i];
-  r.balsara = p.balsara[i];
-  return r;
-}
-
 // Particle i's results from its sums over every pair.
 void store_force(Particles& p, const Config& cfg, const IdealGas& eos, int64_t i, double H, double ax, double ay,
                  double az, double du, double max_signal) {
   p.acc(i, 0) = ax; p.acc(i, 1) = ay; p.acc(i, 2) = az;
   p.dent[i] = eos.dent_from_du_f(du, p.rho_gm1[i]);
-  const double half = 0.5 * H;  // pkdgrav3 uses fBall/2 in both criteria
-  p.dt_courant[i] = max_signal > 0 ? cfg.eta_courant * half / max_signal : std::numeric_limits<double>::infinity();
-  const double amag = std::sqrt(ax * ax + ay * ay + az * az);
-  p.dt_accel[i] = amag > 0 ? cfg.eta_accel * std::sqrt(half / amag) : std::numeric_limits<double>::infinity();
+  set_criteria(p, cfg, i, H, max_signal);
+}
+
+// The vector loop for these settings (BOTH: the symmetric pass's), chosen once per force pass.
+template <int KT, bool BOTH>
+PairSumsFn pair_sums_for(const PairSettings& s) {
+  return with_pair_flags(s.flags, [](auto f) -> PairSumsFn {
+    constexpr int F = decltype(f)::value;
+#ifdef SPH_AVX512
+    if constexpr (!BOTH) return pair_sums_avx512<KT, F>;
+#endif
+    return pair_sums_lanes<KT, F, BOTH>;
+  });
+}
+
+// The scalar reference (Config::simd off): one pair, the flags chosen at run time.
+template <int KT>
+PairTerms<double> scalar_pair(const ForceRecord& a, const ForceRecord& b, const double* d, double r,
+                              const PairSettings& s) {
+  return with_pair_flags(s.flags, [&](auto f) {
+    return force_pair<KT, decltype(f)::value, false>(a, b, d[0], d[1], d[2], r, s);
+  });
 }
 
 template <int KT>
 ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg, const IdealGas& eos,
                        ForceScratch& scratch) {
   const int64_t nactive = (int64_t)p.active_list.size();
-  const PairSettings s{cfg.alpha, cfg.beta, cfg.conductivity, cfg.balsara, cfg.isentropic, cfg.pkdgrav_steps};
+  const PairSettings s(cfg);
   const ForceRecord* rec = scratch.records.data();
   int* max_nb_rung = scratch.max_nb_rung.data();
   int64_t interactions = 0, updates = 0;
   const bool simd = cfg.simd;
-#ifndef SPH_PAIRS_AVX512
-  const PairSumsFn<KT> pair_sums = pair_sums_for<KT, false>(s);
-#endif
+  const PairSumsFn pair_sums = pair_sums_for<KT, false>(s);
 #pragma omp parallel reduction(+ : interactions, updates) if (nactive > PARALLEL_MIN)
   {
   std::vector<uint32_t> nbrs;
@@ -63,7 +63,7 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
     const int64_t s0 = nb.scatter_start[slot], s1 = nb.scatter_start[slot + 1];
     const ForceRecord& a = rec[i];
     double ax = 0, ay = 0, az = 0, du = 0;
-    double max_signal = (1.0 + 0.6 * cfg.alpha) * a.c;
+    double max_signal = s.signal.alone(a.c);
     int nb_rung = 0;
     int64_t count = 0;
     if (simd) {
@@ -73,17 +73,6 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
       nbrs.assign(own.begin(), own.end());
       nbrs.insert(nbrs.end(), nb.scatter.begin() + s0, nb.scatter.begin() + s1);
       while (nbrs.size() % 8) nbrs.push_back((uint32_t)i);
-#ifdef SPH_PAIRS_AVX512
-      PairLanes lanes(max_signal);
-      for (size_t c = 0; c < nbrs.size(); c += 8)
-        interact8<KT>(a, &rec[0].x[0], nbrs.data() + c, p.rung.data(), cfg.box, s, lanes);
-      ax = sum8(V8d(lanes.ax));
-      ay = sum8(V8d(lanes.ay));
-      az = sum8(V8d(lanes.az));
-      du = sum8(V8d(lanes.du));
-      max_signal = max8(V8d(lanes.signal));
-      nb_rung = max8(lanes.rung);
-#else
       LanePairSums lanes(max_signal);
       pair_sums(a, rec, nbrs.data(), (int64_t)nbrs.size(), p.rung.data(), cfg.box, s, lanes, OtherSide{});
       ax = LanePairSums::sum(lanes.ax);
@@ -92,7 +81,6 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
       du = LanePairSums::sum(lanes.du);
       max_signal = LanePairSums::max(lanes.signal);
       nb_rung = LanePairSums::max(lanes.rung);
-#endif
       count = lanes.count;
     }
     auto pair = [&](uint32_t j) {
@@ -101,12 +89,12 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
       separation(a.x, b.x, cfg.box, cfg.dim, d);
       const double r = std::sqrt(norm2(d));
       if (r == 0.0) return;  // coincident particles exert no pair force
-      const PairResult pr = interact<KT>(a, b, d, r, s);
-      ax += pr.acc_coef * d[0];
-      ay += pr.acc_coef * d[1];
-      az += pr.acc_coef * d[2];
-      du += pr.du;
-      max_signal = std::max(max_signal, pr.signal);
+      const PairTerms<double> t = scalar_pair<KT>(a, b, d, r, s);
+      ax += t.coef_i * d[0];
+      ay += t.coef_i * d[1];
+      az += t.coef_i * d[2];
+      du += t.du_i;
+      max_signal = std::max(max_signal, t.signal_i);
       nb_rung = std::max(nb_rung, (int)p.rung[j]);
       ++count;
     };
@@ -231,13 +219,12 @@ template <int KT>
 ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const CellList& cells, const Config& cfg,
                                  const IdealGas& eos, ForceScratch& scratch) {
   const int64_t n = p.size();
-  const PairSettings s{cfg.alpha, cfg.beta, cfg.conductivity, cfg.balsara, cfg.isentropic, cfg.pkdgrav_steps};
-  const PairSumsFn<KT> pair_sums = pair_sums_for<KT, true>(s);
+  const PairSettings s(cfg);
+  const PairSumsFn pair_sums = pair_sums_for<KT, true>(s);
   const ForceBlocks& fb = scratch.blocks;
   const ForceRecord* rec = scratch.records.data();
   scratch.totals.resize(n);
   PairTotals* totals = scratch.totals.data();
-  const double self = 1.0 + 0.6 * cfg.alpha;
   int64_t interactions = 0;
   BlockQueue queue(fb);
 #pragma omp parallel reduction(+ : interactions) if (n > PARALLEL_MIN)
@@ -249,7 +236,7 @@ ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const C
       if (nbrs.size() < own.size() + 8) nbrs.resize(2 * (own.size() + 8));  // never shrunk: no refills
       int64_t m = handled_pairs(own, i, p.fball.data(), nbrs.data());
       while (m % 8) nbrs[m++] = i;  // r = 0 lanes: nothing on either side
-      LanePairSums lanes(self * a.c);
+      LanePairSums lanes(s.signal.alone(a.c));
       pair_sums(a, rec, nbrs.data(), m, p.rung.data(), cfg.box, s, lanes, OtherSide{totals, p.rung[i]});
       PairTotals& t = totals[i];
       t.a[0] += LanePairSums::sum(lanes.ax);
@@ -264,7 +251,7 @@ ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const C
     for (int64_t i = 0; i < n; ++i) {
       PairTotals& t = totals[i];
       t.a[0] = t.a[1] = t.a[2] = t.du = 0.0;
-      t.signal = self * rec[i].c;
+      t.signal = s.signal.alone(rec[i].c);
       t.rung = 0;
     }
     for (int64_t b; (b = queue.next()) >= 0; queue.done(b))
@@ -366,12 +353,12 @@ ForceResult compute_forces(Particles& p, NeighbourLists& nb, const CellList& cel
   ForceRecord* rec = scratch.records.data();
   const int64_t nlist = (int64_t)p.density_list.size();
 #pragma omp parallel for schedule(static) if (nlist > PARALLEL_MIN)
-  for (int64_t q = 0; q < nlist; ++q) rec[p.density_list[q]] = record_of(p, K, p.density_list[q]);
+  for (int64_t q = 0; q < nlist; ++q) rec[p.density_list[q]] = force_record(p, K, p.density_list[q]);
   // And of the few particles a grown support took in beyond the marked ones: else
   // their records are whatever an earlier pass left (old positions, or none at all
   // in an engine restored from a checkpoint).
   for (const auto& u : nb.unmarked)
-    for (uint32_t j : u) rec[j] = record_of(p, K, j);
+    for (uint32_t j : u) rec[j] = force_record(p, K, j);
   return with_kernel_type(K.type, [&](auto kt) {
     constexpr int KT = decltype(kt)::value;
     return symmetric ? force_loop_symmetric<KT>(p, nb, cells, cfg, eos, scratch) : force_loop<KT>(p, nb, cfg, eos, scratch);

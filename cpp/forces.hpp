@@ -13,7 +13,7 @@
 #include "force_blocks.hpp"
 #include "kernels.hpp"
 #include "particles.hpp"
-#include "sph_iact.hpp"
+#include "pair_sums.hpp"
 
 namespace sph {
 

@@ -62,6 +62,12 @@ inline T kernel_dw(T q) {
   }
 }
 
+// q = r / H where `in` (r^2 < H^2), else 1: where w and dw/dq are 0.
+template <typename T, typename Mask>
+inline T kernel_q(Mask in, T r, T iH) {
+  return select(in, r * iH, T(1.0));
+}
+
 // d w + q dw/dq: -(H^(d+1) / C_d) dW/dH at fixed r, the grad-h term's summand.
 template <typename T>
 inline T kernel_dH_term(double dim, T q, T w, T dw) {

@@ -8,6 +8,7 @@
 
 #include "density.hpp"
 #include "forces.hpp"
+#include "hydro/hydro.hpp"
 #include "neighbours.hpp"
 #include "step_ends.hpp"
 #include "timestep.hpp"

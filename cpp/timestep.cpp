@@ -27,13 +27,6 @@ int rung_from_dt(double dt, double dDelta, const Config& cfg) {
   return n;
 }
 
-double criterion_dt(const Particles& p, int64_t i, const Config& cfg) {
-  double dt = std::numeric_limits<double>::infinity();
-  if (cfg.courant_step) dt = std::min(dt, p.dt_courant[i]);
-  if (cfg.accel_step) dt = std::min(dt, p.dt_accel[i]);
-  return dt;
-}
-
 int64_t limit_rungs(Particles& p, const NeighbourLists& nb, const CellList& cells, const Config& cfg) {
   const int64_t n = p.size(), nc = cells.ncells();
   // A particle can be raised only if some cell its support reaches holds a rung

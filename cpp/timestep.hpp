@@ -22,8 +22,6 @@ inline double ticks_to_time(int64_t ticks, double dDelta) { return dDelta * ((do
 
 int rung_limit(const Config& cfg);
 int rung_from_dt(double dt, double dDelta, const Config& cfg);
-// The criterion time step of particle i (infinity when every criterion is off).
-double criterion_dt(const Particles& p, int64_t i, const Config& cfg);
 // Raise rungs until every particle is within 2 of its neighbours' (all
 // particles synchronised). Returns how many rungs were raised.
 int64_t limit_rungs(Particles& p, const NeighbourLists& nb, const CellList& cells, const Config& cfg);
