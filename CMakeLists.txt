@@ -25,13 +25,16 @@ find_package(OpenMP)
 
 pybind11_add_module(_engine
   cpp/particles.cpp
-  cpp/cells.cpp
-  cpp/density.cpp
-  cpp/drift.cpp
-  cpp/forces.cpp
-  cpp/force_blocks.cpp
-  cpp/timestep.cpp
-  cpp/simulation.cpp
+  cpp/hydro/timestep.cpp
+  cpp/neighbours/cells.cpp
+  cpp/neighbours/force_blocks.cpp
+  cpp/neighbours/lists.cpp
+  cpp/neighbours/scatter.cpp
+  cpp/passes/density.cpp
+  cpp/passes/marking.cpp
+  cpp/passes/forces.cpp
+  cpp/integrate/drift.cpp
+  cpp/integrate/simulation.cpp
   cpp/bindings.cpp)
 target_include_directories(_engine PRIVATE cpp)
 target_link_libraries(_engine PRIVATE Eigen3::Eigen)

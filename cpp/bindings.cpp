@@ -6,8 +6,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
-#include "kernels.hpp"
-#include "simulation.hpp"
+#include "hydro/kernels.hpp"
+#include "integrate/simulation.hpp"
 
 namespace py = pybind11;
 using namespace sph;

@@ -7,7 +7,7 @@
 #include <limits>
 
 #include "config.hpp"
-#include "eos.hpp"
+#include "hydro/eos.hpp"
 #include "particles.hpp"
 
 namespace sph {

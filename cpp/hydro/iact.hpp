@@ -8,8 +8,8 @@
 
 #include "config.hpp"
 #include "hydro/hydro.hpp"
+#include "hydro/kernels.hpp"
 #include "hydro/records.hpp"
-#include "kernels.hpp"
 
 namespace sph {
 

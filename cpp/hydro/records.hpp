@@ -4,7 +4,7 @@
 #pragma once
 #include <cstddef>
 
-#include "kernels.hpp"
+#include "hydro/kernels.hpp"
 #include "particles.hpp"
 
 namespace sph {

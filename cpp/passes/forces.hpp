@@ -2,18 +2,20 @@
 // active particles, over every neighbour with r < max(H_i, H_j): each particle
 // its own pairs, from the density pass's gather lists plus their transpose
 // (scatter); or, when every particle is active, each pair once for both
-// particles, in coloured blocks of cells (force_blocks.hpp).
+// particles, in coloured blocks of cells (neighbours/force_blocks.hpp).
 #pragma once
 #include <cstdint>
 #include <vector>
 
-#include "cells.hpp"
 #include "config.hpp"
-#include "eos.hpp"
-#include "force_blocks.hpp"
-#include "kernels.hpp"
+#include "hydro/eos.hpp"
+#include "hydro/kernels.hpp"
+#include "neighbours/cells.hpp"
+#include "neighbours/force_blocks.hpp"
+#include "neighbours/lists.hpp"
+#include "neighbours/scatter.hpp"
 #include "particles.hpp"
-#include "pair_sums.hpp"
+#include "passes/pair_sums.hpp"
 
 namespace sph {
 
@@ -29,9 +31,7 @@ struct ForceResult {
 struct ForceScratch {
   std::vector<ForceRecord> records;
   std::vector<int> max_nb_rung;
-  std::vector<std::vector<std::pair<uint32_t, uint32_t>>> found;  // per thread: scatter pairs (i, j), then (slot of i, j)
-  std::vector<std::vector<int64_t>> offset;  // per thread: its pairs per slot, then where they go
-  std::vector<int64_t> part;                 // pairs per thread's range of slots
+  ScatterScratch scatter;
   // The symmetric pass (every particle active): its blocks, the particles whose
   // supports are too large for them (handled after, on one thread, in index
   // order), and each particle's totals as the pairs come.
@@ -39,9 +39,6 @@ struct ForceScratch {
   std::vector<uint32_t> tail;
   std::vector<PairTotals> totals;
 };
-
-// Builds nb.scatter for the active particles from the gather lists.
-void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, ForceScratch& scratch);
 
 // Fills acc, dent, dt_courant, dt_accel of active particles and scratch.max_nb_rung
 // (reads only particles with needs_density set, the active ones and their neighbours,

@@ -9,8 +9,8 @@
 
 #include <cstdint>
 
-#include "cells.hpp"
-#include "pair_sums.hpp"
+#include "neighbours/cells.hpp"
+#include "passes/pair_sums.hpp"
 
 // GCC 12 warns inside its own intrinsics (the unset operand of _mm512_undefined_pd).
 #pragma GCC diagnostic push

@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "config.hpp"
+#include "parallel.hpp"
 #include "particles.hpp"
 #include "simd/lanes.hpp"
 
@@ -123,6 +123,29 @@ void CellList::max_filter(std::vector<T>& f, int reach) const {
     }
     f.swap(g);
   }
+}
+
+// The largest value(i) over the particles listed in cell c with keep(i) (0 if none).
+template <typename Keep, typename Value>
+double cell_max(const CellList& cells, int64_t c, Keep keep, Value value) {
+  double m = 0.0;
+  for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
+    const int64_t i = cells.index[q];
+    if (keep(i)) m = std::max(m, value(i));
+  }
+  return m;
+}
+
+// The cells holding a particle of `list`, each once, in Morton order (all of
+// them when the list is every particle).
+inline std::vector<int64_t> cells_of(const std::vector<uint32_t>& list, const CellList& cells) {
+  if ((int64_t)list.size() == (int64_t)cells.cell_of.size()) return cells.morton;
+  std::vector<uint8_t> seen(cells.ncells(), 0);
+  for (uint32_t i : list) seen[cells.cell_of[i]] = 1;
+  std::vector<int64_t> out;
+  for (int64_t c : cells.morton)
+    if (seen[c]) out.push_back(c);
+  return out;
 }
 
 // The minimum image of a difference d along an axis of length L (|d| < 3L/2):

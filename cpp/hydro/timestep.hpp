@@ -3,12 +3,10 @@
 // up to twice the criterion); and the Saitoh & Makino (2009) neighbour limiter.
 #pragma once
 #include <cstdint>
-#include <vector>
 
-#include "cells.hpp"
 #include "config.hpp"
-#include <cmath>
-
+#include "neighbours/cells.hpp"
+#include "neighbours/lists.hpp"
 #include "particles.hpp"
 
 namespace sph {

@@ -11,7 +11,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "cells.hpp"
+#include "neighbours/cells.hpp"
 #include "particles.hpp"
 
 namespace sph {

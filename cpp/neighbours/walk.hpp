@@ -3,7 +3,7 @@
 #include <cmath>
 #include <vector>
 
-#include "cells.hpp"
+#include "neighbours/cells.hpp"
 
 namespace sph {
 

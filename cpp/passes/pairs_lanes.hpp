@@ -12,8 +12,8 @@
 #include <immintrin.h>
 #endif
 
-#include "cells.hpp"
-#include "pair_sums.hpp"
+#include "neighbours/cells.hpp"
+#include "passes/pair_sums.hpp"
 
 namespace sph {
 

@@ -8,7 +8,7 @@
 #include <map>
 #include <vector>
 
-#include "config.hpp"
+#include "parallel.hpp"
 
 namespace sph {
 

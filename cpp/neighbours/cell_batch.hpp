@@ -7,8 +7,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "cells.hpp"
-#include "simd_compress.hpp"
+#include "neighbours/cells.hpp"
+#include "simd/compress.hpp"
 
 #if defined(__AVX512F__) && defined(__AVX512VL__)
 #include <immintrin.h>

@@ -1,7 +1,6 @@
-#include "cells.hpp"
+#include "neighbours/cells.hpp"
 
-#include "bin_offsets.hpp"
-#include "config.hpp"
+#include "parallel.hpp"
 
 #include <algorithm>
 

@@ -1,4 +1,4 @@
-#include "force_blocks.hpp"
+#include "neighbours/force_blocks.hpp"
 
 #include <algorithm>
 #include <array>

@@ -14,7 +14,7 @@
 #include <memory>
 #include <vector>
 
-#include "cells.hpp"
+#include "neighbours/cells.hpp"
 
 namespace sph {
 

@@ -1,4 +1,5 @@
-#include "drift.hpp"
+#include "integrate/drift.hpp"
+#include "parallel.hpp"
 
 #include <algorithm>
 #include <cmath>

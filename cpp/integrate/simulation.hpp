@@ -9,13 +9,14 @@
 #include <string>
 #include <vector>
 
-#include "cells.hpp"
 #include "config.hpp"
-#include "drift.hpp"
-#include "eos.hpp"
-#include "forces.hpp"
-#include "kernels.hpp"
+#include "hydro/eos.hpp"
+#include "hydro/kernels.hpp"
+#include "integrate/drift.hpp"
+#include "neighbours/cells.hpp"
+#include "neighbours/lists.hpp"
 #include "particles.hpp"
+#include "passes/forces.hpp"
 
 namespace sph {
 

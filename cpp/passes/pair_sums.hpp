@@ -1,6 +1,6 @@
 // What the force pass's pair loops add up: one particle's running sums, one
 // lane per neighbour slot, and the totals the symmetric pass adds each pair's
-// other side to. The loops (pairs_lanes.hpp, pairs_avx512.hpp) share this face.
+// other side to. The loops (passes/pairs_lanes.hpp, passes/pairs_avx512.hpp) share this face.
 #pragma once
 #include <cstdint>
 

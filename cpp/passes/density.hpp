@@ -6,11 +6,12 @@
 #include <cstdint>
 #include <string>
 
-#include "cells.hpp"
 #include "config.hpp"
-#include "drift.hpp"
-#include "eos.hpp"
-#include "kernels.hpp"
+#include "hydro/eos.hpp"
+#include "hydro/kernels.hpp"
+#include "integrate/drift.hpp"
+#include "neighbours/cells.hpp"
+#include "neighbours/lists.hpp"
 #include "particles.hpp"
 
 namespace sph {
@@ -30,12 +31,6 @@ struct DensityResult {
 // reads are first brought to the current time.
 DensityResult compute_density(Particles& p, NeighbourLists& nb, const CellList& cells, const Kernel& K, const Config& cfg,
                               const IdealGas& eos, Drift* drift = nullptr);
-
-// Sets needs_density (and clears it elsewhere) for every particle within the
-// support of an active particle or holding one in its own: r^2 < max(H_i, H_j)^2,
-// the particles whose density the active ones' forces read. Needs cells.reach
-// current. With a drift, the cells the marking reads are first brought to the current time.
-void mark_density_needs(Particles& p, const CellList& cells, Drift* drift = nullptr);
 
 // A first guess of H from the mean number density, for particles with fball <= 0.
 void guess_fball(Particles& p, const Config& cfg);

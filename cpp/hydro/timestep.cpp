@@ -1,11 +1,12 @@
-#include "timestep.hpp"
+#include "hydro/timestep.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <climits>
 #include <limits>
 
-#include "neighbours.hpp"
+#include "neighbours/walk.hpp"
+#include "parallel.hpp"
 
 namespace sph {
 

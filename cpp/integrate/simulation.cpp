@@ -1,4 +1,4 @@
-#include "simulation.hpp"
+#include "integrate/simulation.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -6,12 +6,14 @@
 #include <limits>
 #include <sstream>
 
-#include "density.hpp"
-#include "forces.hpp"
 #include "hydro/hydro.hpp"
-#include "neighbours.hpp"
-#include "step_ends.hpp"
-#include "timestep.hpp"
+#include "hydro/timestep.hpp"
+#include "integrate/step_ends.hpp"
+#include "neighbours/walk.hpp"
+#include "parallel.hpp"
+#include "passes/density.hpp"
+#include "passes/forces.hpp"
+#include "passes/marking.hpp"
 
 namespace sph {
 
@@ -407,7 +409,7 @@ void Simulation::force_pass(const char* when) {
 
 // The start of a substep: the opening kicks of the steps that start now (damping
 // first, as pkdgrav3; every particle's at a base step's first substep), the drift
-// by dt to tick Tn (owed by every cell: see drift.hpp), and the active flags and
+// by dt to tick Tn (owed by every cell: see integrate/drift.hpp), and the active flags and
 // list of the steps that end at Tn (in index order: each thread's contiguous
 // range, joined in thread order).
 void Simulation::open_and_drift(const std::vector<int64_t>& t_start, const std::vector<int64_t>& t_end,
