@@ -46,8 +46,8 @@ endif()
 # the selects of the pair and kernel loops into vector blends; values unchanged.
 target_compile_options(_engine PRIVATE -O3 -fno-math-errno -fno-trapping-math -ffp-contract=off -Wall -Wextra -Wno-unused-parameter)
 # The engine is built where it runs (pip builds it from source), so it may use
-# every instruction of this CPU: the vectorised neighbour selection and kernel
-# sums gain ~20 %. Turn off to build a wheel for other machines:
+# every instruction of this CPU (the vectorised neighbour selection and kernel
+# sums run wider). Turn off to build a wheel for other machines:
 #   pip install . -Ccmake.define.SPHTEST_NATIVE=OFF
 option(SPHTEST_NATIVE "Compile the engine for the building machine's CPU (-march=native)" ON)
 if(SPHTEST_NATIVE)

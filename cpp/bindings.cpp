@@ -176,13 +176,15 @@ PYBIND11_MODULE(_engine, m) {
 #define VEC3(name) .def_property_readonly(#name, [](py::object self) { \
         Simulation& s = self.cast<Simulation&>(); auto& a = s.particles().name; \
         return view<double>(a.data(), {(py::ssize_t)a.rows(), 3}, self); })
-#define SCALAR(name) .def_property_readonly(#name, [](py::object self) { \
+#define SCALAR_AS(pyname, name) .def_property_readonly(pyname, [](py::object self) { \
         Simulation& s = self.cast<Simulation&>(); auto& a = s.particles().name; \
         return view(a.data(), {(py::ssize_t)a.size()}, self); })
+#define SCALAR(name) SCALAR_AS(#name, name)
       VEC3(pos) VEC3(vel) VEC3(acc)
       SCALAR(mass) SCALAR(u) SCALAR(rho) SCALAR(fball) SCALAR(omega) SCALAR(pressure) SCALAR(sound)
-      SCALAR(divv) SCALAR(curlv) SCALAR(dent) SCALAR(ent) SCALAR(dt_courant) SCALAR(dt_accel)
+      SCALAR(divv) SCALAR(curlv) SCALAR_AS("dent", dthermal) SCALAR_AS("ent", thermal) SCALAR(dt_courant) SCALAR(dt_accel)
       SCALAR(balsara) SCALAR(rung) SCALAR(iorder);
 #undef VEC3
 #undef SCALAR
+#undef SCALAR_AS
 }

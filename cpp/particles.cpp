@@ -12,7 +12,7 @@ namespace sph {
 
 void Particles::resize(int64_t n) {
   pos.resize(n, 3); vel.resize(n, 3); acc.resize(n, 3); vpred.resize(n, 3);
-  for (ScalarArray* a : {&mass, &ent, &entpred, &dent, &u, &rho, &fball, &omega, &pressure, &sound,
+  for (ScalarArray* a : {&mass, &thermal, &thermal_pred, &dthermal, &u, &rho, &fball, &omega, &pressure, &sound,
                          &divv, &curlv, &balsara, &dt_courant, &dt_accel})
     a->setZero(n);
   rho_gm1.setOnes(n);
@@ -47,8 +47,8 @@ void Particles::list_active() {
 // Every per-particle array, once: permute walks this list (resize sets
 // each array's own starting values). A member missing here would silently not move.
 constexpr auto PARTICLE_ARRAYS = std::make_tuple(
-    &Particles::pos, &Particles::vel, &Particles::acc, &Particles::vpred, &Particles::mass, &Particles::ent,
-    &Particles::entpred, &Particles::dent, &Particles::u, &Particles::rho, &Particles::fball, &Particles::omega,
+    &Particles::pos, &Particles::vel, &Particles::acc, &Particles::vpred, &Particles::mass, &Particles::thermal,
+    &Particles::thermal_pred, &Particles::dthermal, &Particles::u, &Particles::rho, &Particles::fball, &Particles::omega,
     &Particles::pressure, &Particles::sound, &Particles::divv, &Particles::curlv, &Particles::balsara,
     &Particles::rho_gm1, &Particles::dt_courant, &Particles::dt_accel, &Particles::rung, &Particles::iorder,
     &Particles::active, &Particles::needs_density, &Particles::too_large);
@@ -101,7 +101,7 @@ void Particles::list_flags() {
 constexpr auto SAVED_ARRAYS = std::make_tuple(
     std::make_pair(&SavedState::pos, &Particles::pos), std::make_pair(&SavedState::vel, &Particles::vel),
     std::make_pair(&SavedState::acc, &Particles::acc), std::make_pair(&SavedState::mass, &Particles::mass),
-    std::make_pair(&SavedState::ent, &Particles::ent), std::make_pair(&SavedState::dent, &Particles::dent),
+    std::make_pair(&SavedState::thermal, &Particles::thermal), std::make_pair(&SavedState::dthermal, &Particles::dthermal),
     std::make_pair(&SavedState::rho, &Particles::rho), std::make_pair(&SavedState::fball, &Particles::fball),
     std::make_pair(&SavedState::omega, &Particles::omega), std::make_pair(&SavedState::divv, &Particles::divv),
     std::make_pair(&SavedState::curlv, &Particles::curlv),

@@ -18,8 +18,9 @@ struct Particles {
   Vec3Array pos, vel, acc;
   Vec3Array vpred;          // velocity predicted to the current time (for inactive particles)
   ScalarArray mass;
-  ScalarArray ent, entpred;  // thermal variable: A (isentropic) or u, and its prediction
-  ScalarArray dent;          // d(ent)/dt
+  // The thermal variable evolved: the entropy function A = P / rho^gamma when
+  // isentropic, else u; its prediction to the current time, and its rate.
+  ScalarArray thermal, thermal_pred, dthermal;
   ScalarArray u;             // specific internal energy at the current time
   ScalarArray rho, fball, omega, pressure, sound, divv, curlv, balsara;
   ScalarArray rho_gm1;       // rho^(gamma - 1) of the isentropic gas (1 otherwise), set with rho
@@ -45,19 +46,19 @@ struct Particles {
 
 // What a base step returns to on a fault or a stop: the arrays the step reads
 // before it writes them. The rest are functions of these at the step's
-// synchronised start (vpred = vel, entpred = ent; rho^(gamma-1), u, P, c and the
-// Balsara factor from rho and ent), derived again by the caller, as a
+// synchronised start (vpred = vel, thermal_pred = thermal; rho^(gamma-1), u, P, c and
+// the Balsara factor from rho and thermal), derived again by the caller, as a
 // checkpoint's restore derives them: 175 bytes a particle, where a whole copy
 // of the particles was 255.
 struct SavedState {
   Vec3Array pos, vel, acc;
-  ScalarArray mass, ent, dent, rho, fball, omega, divv, curlv, dt_courant, dt_accel;
+  ScalarArray mass, thermal, dthermal, rho, fball, omega, divv, curlv, dt_courant, dt_accel;
   IntArray rung;
   IndexArray iorder;
   std::vector<uint8_t> active, needs_density, too_large;
 
   int64_t size() const { return mass.size(); }
-  // Copied by all threads (one thread's memcpy of every array was 85 ms of a 128^3 step).
+  // Copied by all threads (every base step saves).
   void save(const Particles& p);
   // Back into p's own buffers (the same size: numpy views stay valid), its lists from the flags.
   void restore(Particles& p) const;

@@ -12,16 +12,16 @@ struct IdealGas {
   // rho^(gamma - 1), the factor between A and u: the density pass keeps it per
   // particle, so the force pass and the kicks do not take the power again.
   double rho_factor(double rho) const { return isentropic ? std::pow(rho, gamma - 1.0) : 1.0; }
-  double u_from_ent(double ent, double rho) const { return u_from_ent_f(ent, rho_factor(rho)); }
-  double ent_from_u(double u, double rho) const {
+  // The thermal variable (A or u) of specific energy u at density rho.
+  double thermal_from_u(double u, double rho) const {
     return isentropic ? u * (gamma - 1.0) / rho_factor(rho) : u;
   }
-  // The same with rho^(gamma - 1) given.
-  double u_from_ent_f(double ent, double rho_gm1) const {
-    return isentropic ? ent * rho_gm1 / (gamma - 1.0) : ent;
+  // u from the thermal variable, rho^(gamma - 1) given.
+  double u_from_thermal_f(double thermal, double rho_gm1) const {
+    return isentropic ? thermal * rho_gm1 / (gamma - 1.0) : thermal;
   }
-  // d(ent)/dt from du/dt at fixed density (only heating changes A), rho^(gamma - 1) given.
-  double dent_from_du_f(double du, double rho_gm1) const {
+  // The thermal variable's rate from du/dt at fixed density (only heating changes A), rho^(gamma - 1) given.
+  double dthermal_from_du_f(double du, double rho_gm1) const {
     return isentropic ? du * (gamma - 1.0) / rho_gm1 : du;
   }
   double pressure(double rho, double u) const { return (gamma - 1.0) * rho * u; }

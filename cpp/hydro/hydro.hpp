@@ -26,7 +26,7 @@ struct SignalVelocity {
 // u, P, c and the Balsara factor of particle i from its predicted thermal
 // variable, at the density of its last density pass.
 inline void update_thermo(Particles& p, const IdealGas& eos, int64_t i) {
-  const double u = eos.u_from_ent_f(p.entpred[i], p.rho_gm1[i]);
+  const double u = eos.u_from_thermal_f(p.thermal_pred[i], p.rho_gm1[i]);
   p.u[i] = u;
   p.pressure[i] = eos.pressure(p.rho[i], u);
   p.sound[i] = eos.sound_speed(u);

@@ -18,8 +18,8 @@ void drift_particle(Particles& p, int64_t i, const double* dts, int m, int dim) 
   const double* a = &p.acc(i, 0);
   if (dim == 3) {
     // In locals: the owed substeps' additions chain in registers, not through memory.
-    double x0 = x[0], x1 = x[1], x2 = x[2], p0 = vp[0], p1 = vp[1], p2 = vp[2], e = p.entpred[i];
-    const double v0 = v[0], v1 = v[1], v2 = v[2], a0 = a[0], a1 = a[1], a2 = a[2], de = p.dent[i];
+    double x0 = x[0], x1 = x[1], x2 = x[2], p0 = vp[0], p1 = vp[1], p2 = vp[2], e = p.thermal_pred[i];
+    const double v0 = v[0], v1 = v[1], v2 = v[2], a0 = a[0], a1 = a[1], a2 = a[2], de = p.dthermal[i];
     for (int s = 0; s < m; ++s) {
       const double dt = dts[s];
       x0 += v0 * dt; x1 += v1 * dt; x2 += v2 * dt;
@@ -27,7 +27,7 @@ void drift_particle(Particles& p, int64_t i, const double* dts, int m, int dim) 
       e += de * dt;
     }
     x[0] = x0; x[1] = x1; x[2] = x2; vp[0] = p0; vp[1] = p1; vp[2] = p2;
-    p.entpred[i] = e;
+    p.thermal_pred[i] = e;
     return;
   }
   for (int s = 0; s < m; ++s) {  // only the first dim axes (x + 0 dt would turn a -0 into +0)
@@ -36,7 +36,7 @@ void drift_particle(Particles& p, int64_t i, const double* dts, int m, int dim) 
       x[k] += v[k] * dt;
       vp[k] += a[k] * dt;
     }
-    p.entpred[i] += p.dent[i] * dt;
+    p.thermal_pred[i] += p.dthermal[i] * dt;
   }
 }
 
@@ -49,10 +49,10 @@ void drift_range(Particles& p, int64_t first, int64_t count, const double* dts, 
   // and each element still gets its additions in substep order.
   double* __restrict x = &p.pos(first, 0);
   double* __restrict vp = &p.vpred(first, 0);
-  double* __restrict e = &p.entpred[first];
+  double* __restrict e = &p.thermal_pred[first];
   const double* __restrict v = &p.vel(first, 0);
   const double* __restrict a = &p.acc(first, 0);
-  const double* __restrict de = &p.dent[first];
+  const double* __restrict de = &p.dthermal[first];
   for (int s = 0; s < m; ++s) {
     const double dt = dts[s];
     for (int64_t k = 0; k < 3 * count; ++k) {

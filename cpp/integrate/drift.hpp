@@ -5,7 +5,7 @@
 // replaying the drifts it missed in order: each particle sees the same additions
 // as when every particle drifts every substep, so the results have the same bits.
 // A replay needs only the substeps' dt: between its kicks an inactive particle's
-// vel, acc and dent are fixed, and kicks touch only particles whose cells are
+// vel, acc and dthermal are fixed, and kicks touch only particles whose cells are
 // current (the active ones and their neighbours).
 #pragma once
 #include <cstdint>

@@ -76,8 +76,8 @@ Simulation::Simulation(const Vec3Array& pos, const Vec3Array& vel, const ScalarA
   p_.vpred = p_.vel;
   p_.mass = mass;
   p_.u = u;
-  p_.ent = u;  // a temperature-derived u; converted to A once the density is known
-  p_.entpred = u;
+  p_.thermal = u;  // a temperature-derived u; converted to A once the density is known
+  p_.thermal_pred = u;
   for (int64_t i = 0; i < n; ++i) {
     if (!finite3(p_.pos, i) || !finite3(p_.vel, i) || !std::isfinite(mass[i]) || !std::isfinite(u[i]))
       throw std::invalid_argument("particle " + std::to_string(i) + " has a NaN or Inf in its input");
@@ -94,9 +94,8 @@ Simulation::Simulation(const Vec3Array& pos, const Vec3Array& vel, const ScalarA
 
 // Cells twice the median fBall at the last sort: a typical first search (1.1
 // fBall) plus the skin stays within the 27 cells around its own, where cells
-// only as wide as that search walked 125 as soon as the skin grew. (Measured on
-// the 64^3 Sedov lattice: density pass 0.35 s against 0.22 s a step at 1.1 x;
-// widths from 1.6 to 2.5 x within noise of each other.)
+// only as wide as that search walked 125 as soon as the skin grew (the history
+// of this choice: benchmarks/HISTORY.md).
 // Positions are wrapped into the box here only: between builds particles drift
 // unwrapped, so each keeps the periodic image of the cell it is listed in.
 void Simulation::rebuild_cells() {
@@ -134,8 +133,8 @@ namespace {
 // The k-th smallest of the m values v(j), as std::nth_element finds it, with the
 // threads sharing the work: counts in buckets over [min, max] (a monotone map, so
 // a bucket's values lie between its neighbours') find the bucket that holds it,
-// and only that bucket's values are selected from. (One thread's selection held
-// the other thread for 0.4 % of the 3D tube's 2-thread step.)
+// and only that bucket's values are selected from, so that no thread waits on
+// one thread's selection.
 template <typename Value>
 double kth_smallest(int64_t m, int64_t k, Value v) {
   auto serial = [&] {
@@ -174,7 +173,7 @@ double kth_smallest(int64_t m, int64_t k, Value v) {
 void Simulation::set_cell_width() {
   // The width follows the supports once a base step (a substep's rebuild keeps it):
   // the median of every 8th particle's (of all of them for small runs) is near
-  // enough, and one thread's selection over 2M was 20 ms a step.
+  // enough, at an eighth of the selection's work.
   const int64_t n = p_.size(), stride = n > 65536 ? 8 : 1, m = (n + stride - 1) / stride;
   cell_width_ = 2.0 * kth_smallest(m, m / 2, [&](int64_t j) { return p_.fball[j * stride]; });
 }
@@ -193,7 +192,7 @@ void Simulation::sort_by_cell() {
   PhaseTimer timer(phase_seconds_[PHASE_CELLS]);
   // Reorder only once enough particles have left the Morton order (each that
   // moved to another cell breaks it at most twice): reordering copies every
-  // array, ~130 ms a step at 128^3, while a few strays cost little locality.
+  // array, while a few strays cost little locality.
   // The order is part of the checkpointed state, so a restart continues it.
   if (cells_.order_breaks() * 64 <= p_.size()) return;
   std::vector<int64_t> perm = cells_.order();
@@ -300,16 +299,16 @@ void Simulation::density_pass(const char* when, bool cells_current) {
 void Simulation::compute_density() {
   next_rung_ready_ = false;  // lists (and, with the forces, the criteria) change
   p_.set_all_need_density();
-  const bool first = !ent_ready_;
-  const ScalarArray u_in = p_.u;  // the density pass overwrites u from the (not yet converted) ent
+  const bool first = !thermal_ready_;
+  const ScalarArray u_in = p_.u;  // the density pass overwrites u from the (not yet converted) thermal
   density_pass(first ? "initial density" : "density");
   if (first) {  // the input u becomes A (or stays u) at the density just found
     for (int64_t i = 0; i < p_.size(); ++i) {
-      p_.ent[i] = eos_.ent_from_u(u_in[i], p_.rho[i]);
-      p_.entpred[i] = p_.ent[i];
+      p_.thermal[i] = eos_.thermal_from_u(u_in[i], p_.rho[i]);
+      p_.thermal_pred[i] = p_.thermal[i];
       update_thermo(p_, eos_, i);
     }
-    ent_ready_ = true;
+    thermal_ready_ = true;
   }
   density_ready_ = true;
 }
@@ -317,7 +316,7 @@ void Simulation::compute_density() {
 void Simulation::compute_forces() {
   compute_density();
   p_.vpred = p_.vel;
-  p_.entpred = p_.ent;
+  p_.thermal_pred = p_.thermal;
   p_.set_all_active();
   force_pass("forces");
   forces_ready_ = true;
@@ -343,8 +342,8 @@ void Simulation::set_u(const ScalarArray& u) {
   if (!density_ready_) compute_density();
   for (int64_t i = 0; i < p_.size(); ++i) {
     if (!(u[i] > 0) || !std::isfinite(u[i])) throw std::invalid_argument("set_u: u must be positive and finite");
-    p_.ent[i] = eos_.ent_from_u(u[i], p_.rho[i]);
-    p_.entpred[i] = p_.ent[i];
+    p_.thermal[i] = eos_.thermal_from_u(u[i], p_.rho[i]);
+    p_.thermal_pred[i] = p_.thermal[i];
     update_thermo(p_, eos_, i);
   }
   forces_ready_ = false;
@@ -363,7 +362,7 @@ void Simulation::set_vel(const Vec3Array& vel) {
 void Simulation::derive_thermo() {
   const int64_t n = p_.size();
   p_.vpred = p_.vel;
-  p_.entpred = p_.ent;
+  p_.thermal_pred = p_.thermal;
 #pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
   for (int64_t i = 0; i < n; ++i) {
     p_.rho_gm1[i] = eos_.rho_factor(p_.rho[i]);
@@ -377,7 +376,7 @@ void Simulation::restore(double time, int64_t steps) {
   derive_thermo();
   time_ = time;
   steps_ = steps;
-  ent_ready_ = density_ready_ = forces_ready_ = true;
+  thermal_ready_ = density_ready_ = forces_ready_ = true;
   next_rung_ready_ = false;
   list_perm_.clear();
   nb_.gather_valid = false;  // lists are not checkpointed: the limiter searches instead
@@ -400,7 +399,7 @@ void Simulation::force_pass(const char* when) {
   particle_updates += res.updates;
   const std::vector<uint32_t>& list = p_.active_list;
   const int64_t q = first_where((int64_t)list.size(), [&](int64_t q) {
-    return !finite3(p_.acc, list[q]) || !std::isfinite(p_.dent[list[q]]);
+    return !finite3(p_.acc, list[q]) || !std::isfinite(p_.dthermal[list[q]]);
   });
   const int64_t i = q < 0 ? -1 : (int64_t)list[q];
   if (i >= 0 && !finite3(p_.acc, i)) fault(i, "acceleration is not finite");
@@ -420,9 +419,9 @@ void Simulation::open_and_drift(const std::vector<int64_t>& t_start, const std::
     const double half = 0.5 * sph::ticks_to_time(t_end[i] - t_start[i], dDelta);
     if (damp_rate > 0) p_.vel.row(i) *= std::exp(-damp_rate * half);
     p_.vpred.row(i) = p_.vel.row(i);
-    p_.entpred[i] = p_.ent[i];
+    p_.thermal_pred[i] = p_.thermal[i];
     p_.vel.row(i) += p_.acc.row(i) * half;
-    p_.ent[i] += p_.dent[i] * half;
+    p_.thermal[i] += p_.dthermal[i] * half;
   };
   int64_t first = shortest, last = longest;
   if (openers) {
@@ -578,17 +577,17 @@ StepStats Simulation::step(double dDelta) {
     force_pass("forces");
     // Closing kicks and new rungs of the active particles.
     const bool base_end = (Tn == Tend);
-    int64_t bad_ent = n;  // the first particle whose thermal variable went non-positive
-#pragma omp parallel for schedule(static) reduction(min : bad_ent) if (nactive > PARALLEL_MIN)
+    int64_t bad_thermal = n;  // the first particle whose thermal variable went non-positive
+#pragma omp parallel for schedule(static) reduction(min : bad_thermal) if (nactive > PARALLEL_MIN)
     for (int64_t k = 0; k < nactive; ++k) {
       const int64_t i = p_.active_list[k];
       const double half = 0.5 * ticks_to_time(t_end[i] - t_start[i]);
       p_.vel.row(i) += p_.acc.row(i) * half;
       speeds_.touch(cells_, i);
-      p_.ent[i] += p_.dent[i] * half;
+      p_.thermal[i] += p_.dthermal[i] * half;
       p_.vpred.row(i) = p_.vel.row(i);
-      p_.entpred[i] = p_.ent[i];
-      if (!(p_.ent[i] > 0) || !std::isfinite(p_.ent[i])) bad_ent = std::min(bad_ent, i);
+      p_.thermal_pred[i] = p_.thermal[i];
+      if (!(p_.thermal[i] > 0) || !std::isfinite(p_.thermal[i])) bad_thermal = std::min(bad_thermal, i);
       update_thermo(p_, eos_, i);
       if (base_end) continue;
       const int r = p_.rung[i];
@@ -601,9 +600,9 @@ StepStats Simulation::step(double dDelta) {
       t_end[i] = Tn + len(rn);
     }
     if (!base_end) ends.add_all(p_.active_list, t_end);
-    if (bad_ent < n)
-      fault(bad_ent, std::string(cfg_.isentropic ? "entropy function A" : "internal energy u") + " = " +
-                         fmt(p_.ent[bad_ent]) + " is not positive");
+    if (bad_thermal < n)
+      fault(bad_thermal, std::string(cfg_.isentropic ? "entropy function A" : "internal energy u") + " = " +
+                         fmt(p_.thermal[bad_thermal]) + " is not positive");
     // Wake-up (Saitoh & Makino 2009): an inactive neighbour more than two rungs
     // above an active particle has its step cut short to end on the limiter's
     // grid, its opening kick corrected to the shorter step. (With every particle
@@ -621,7 +620,7 @@ StepStats Simulation::step(double dDelta) {
           ends.move((uint32_t)j, t_end[j], end);
           const double cut = 0.5 * (ticks_to_time(t_end[j] - t_start[j]) - ticks_to_time(end - t_start[j]));
           p_.vel.row(j) -= p_.acc.row(j) * cut;
-          p_.ent[j] -= p_.dent[j] * cut;
+          p_.thermal[j] -= p_.dthermal[j] * cut;
           speeds_.touch(cells_, j);
           t_end[j] = end;
           p_.rung[j] = floor_rung;

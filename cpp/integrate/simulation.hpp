@@ -102,7 +102,7 @@ class Simulation {
                       const std::vector<uint32_t>* openers, StepEnds& ends, int64_t Tn, double dt,
                       double dDelta, double damp_rate, int64_t& shortest, int64_t& longest);
   void restore_saved();  // back to the state at the start of the base step
-  // vpred, entpred, rho^(gamma-1), u, P, c and Balsara from the saved or checkpointed
+  // vpred, thermal_pred, rho^(gamma-1), u, P, c and Balsara from the saved or checkpointed
   // arrays, at a synchronised point (the same bits as the passes that wrote them).
   void derive_thermo();
   void restore_and_throw(const std::string& msg);
@@ -136,7 +136,7 @@ class Simulation {
   double time_ = 0, saved_time_ = 0;
   int64_t steps_ = 0;
   bool forces_ready_ = false, density_ready_ = false;
-  bool ent_ready_ = false;
+  bool thermal_ready_ = false;
   const char* phase_ = "";
   double phase_seconds_[PHASE_COUNT] = {0, 0, 0, 0, 0};  // accumulated over the run
 };

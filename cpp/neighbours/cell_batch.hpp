@@ -314,7 +314,7 @@ struct CellBatch {
   // within R of point xi: the segments within reach, and in each only the x slabs
   // within reach (a segment's particles are within skin of its cell). Stops, and
   // returns true, when fn does. Forced inline: through the lambda GCC otherwise
-  // compiled select() into 2.4 % more instructions in the tube's density pass.
+  // compiled select() into more instructions.
   template <typename Fn>
   __attribute__((always_inline)) bool scan_reach(const double* xi, double R, int dim, Fn fn) const {
     const double reach = R + skin;

@@ -19,7 +19,7 @@ namespace {
 void store_force(Particles& p, const Config& cfg, const IdealGas& eos, int64_t i, double H, double ax, double ay,
                  double az, double du, double max_signal) {
   p.acc(i, 0) = ax; p.acc(i, 1) = ay; p.acc(i, 2) = az;
-  p.dent[i] = eos.dent_from_du_f(du, p.rho_gm1[i]);
+  p.dthermal[i] = eos.dthermal_from_du_f(du, p.rho_gm1[i]);
   set_criteria(p, cfg, i, H, max_signal);
 }
 

@@ -1,4 +1,4 @@
-// Accelerations, d(ent)/dt and the per-particle time-step estimates for the
+// Accelerations, the rate of the thermal variable and the per-particle time-step estimates for the
 // active particles, over every neighbour with r < max(H_i, H_j): each particle
 // its own pairs, from the density pass's gather lists plus their transpose
 // (scatter); or, when every particle is active, each pair once for both
@@ -40,7 +40,7 @@ struct ForceScratch {
   std::vector<PairTotals> totals;
 };
 
-// Fills acc, dent, dt_courant, dt_accel of active particles and scratch.max_nb_rung
+// Fills acc, dthermal, dt_courant, dt_accel of active particles and scratch.max_nb_rung
 // (reads only particles with needs_density set, the active ones and their neighbours,
 // and those of nb.unmarked: the records of no others are current). `cells` lists
 // the particles at their positions now (the symmetric pass walks its blocks).

@@ -159,8 +159,7 @@ void mark_density_needs(Particles& p, const CellList& cells, Drift* drift) {
   }
   // The flags are the marks, so the flagged particles in index order are the list:
   // found by a parallel scan, unless so few are marked that one thread's sort of
-  // them is cheaper (a serial sort of a third of the 3D tube held the other thread
-  // for 0.35 % of its steps with two substeps).
+  // them is cheaper (a serial sort of many holds the other threads).
   size_t nmarked = 0;
   for (const auto& m : marked) nmarked += m.size();
   if (from_active && nmarked * 16 < (size_t)n) {
