@@ -8,6 +8,7 @@
 
 #include "hydro/hydro.hpp"
 #include "hydro/timestep.hpp"
+#include "integrate/kick.hpp"
 #include "integrate/step_ends.hpp"
 #include "neighbours/walk.hpp"
 #include "parallel.hpp"
@@ -406,90 +407,79 @@ void Simulation::force_pass(const char* when) {
   if (i >= 0) fault(i, "energy derivative is not finite");
 }
 
-// The start of a substep: the opening kicks of the steps that start now (damping
-// first, as pkdgrav3; every particle's at a base step's first substep), the drift
-// by dt to tick Tn (owed by every cell: see integrate/drift.hpp), and the active flags and
-// list of the steps that end at Tn (in index order: each thread's contiguous
-// range, joined in thread order).
-void Simulation::open_and_drift(const std::vector<int64_t>& t_start, const std::vector<int64_t>& t_end,
-                                const std::vector<uint32_t>* openers, StepEnds& ends, int64_t Tn, double dt,
-                                double dDelta, double damp_rate, int64_t& shortest, int64_t& longest) {
-  const int64_t n = p_.size();
-  auto open = [&](int64_t i) {
-    const double half = 0.5 * sph::ticks_to_time(t_end[i] - t_start[i], dDelta);
-    if (damp_rate > 0) p_.vel.row(i) *= std::exp(-damp_rate * half);
-    p_.vpred.row(i) = p_.vel.row(i);
-    p_.thermal_pred[i] = p_.thermal[i];
-    p_.vel.row(i) += p_.acc.row(i) * half;
-    p_.thermal[i] += p_.dthermal[i] * half;
-  };
-  int64_t first = shortest, last = longest;
-  if (openers) {
-    const int64_t nopen = (int64_t)openers->size();
-#pragma omp parallel for schedule(static) reduction(min : first) reduction(max : last) if (nopen > PARALLEL_MIN)
-    for (int64_t k = 0; k < nopen; ++k) {
-      const int64_t i = (*openers)[k];
-      open(i);
-      first = std::min(first, t_end[i] - t_start[i]);
-      last = std::max(last, t_end[i] - t_start[i]);
-    }
-  } else {
-#pragma omp parallel for schedule(static) reduction(min : first) reduction(max : last) if (n > PARALLEL_MIN)
-    for (int64_t i = 0; i < n; ++i) {
-      open(i);
-      first = std::min(first, t_end[i] - t_start[i]);
-      last = std::max(last, t_end[i] - t_start[i]);
-    }
-    speeds_.invalidate(cells_);
-  }
-  shortest = first;
-  longest = last;
-  speeds_.refresh(p_, cells_);  // the cells whose particles were kicked since (every cell at a step's first substep)
-  std::vector<uint32_t> ending;
-  if (ends.take(Tn, t_end, ending)) {
-    // The flags of the last substep's active particles (of every particle at a step's first) cleared.
-    if (openers) for (uint32_t i : p_.active_list) p_.active[i] = 0;
-    else std::fill(p_.active.begin(), p_.active.end(), 0);
-    for (uint32_t i : ending) p_.active[i] = 1;
-    p_.active_list.swap(ending);
-  } else {  // many end now: a scan sets every flag
-    indices_where(n, p_.active_list, [&](int64_t i) { return (p_.active[i] = t_end[i] == Tn) != 0; });
-  }
-  drift_.add(dt, cells_);
-  if (!cfg_.lazy_drift) drift_.catch_up_all(p_, cells_);
-  cells_.skin += std::sqrt(speeds_.v2max()) * dt;  // no particle moved further from its cell
-  auto too_far = [&](int64_t i, int a) { return !(std::fabs(p_.vel(i, a) * dt) <= 0.5 * cfg_.box[a]); };
-  for (int k = 0; k < cfg_.dim; ++k) {
-    if (speeds_.vabs_max(k) * dt <= 0.5 * cfg_.box[k]) continue;
-    // |v dt| rounds as |v| dt does, so the bound finds every particle the test below does.
-    const int64_t bad = first_where(n, [&](int64_t i) {
-      for (int a = 0; a < cfg_.dim; ++a)
-        if (too_far(i, a)) return true;
-      return false;
-    });
-    int axis = 0;
-    while (!too_far(bad, axis)) ++axis;
-    const double dx = p_.vel(bad, axis) * dt;
-    fault(bad, std::string("moved ") + fmt(dx) + " along " + AXIS[axis] + " in one substep of " + fmt(dt) +
-                   ", more than half the box (" + fmt(0.5 * cfg_.box[axis]) + "); the time step is too long");
-  }
-}
+// A base step of dDelta in 2^TICK_BITS ticks: each particle's current step runs
+// from tick t_start to t_end (a woken particle's step is cut short, so ends are
+// stored, not derived from the rung), and `ends` lists who ends when.
+struct Simulation::BaseStep {
+  BaseStep(double dDelta_, double velocity_damper, std::vector<int64_t>& t_start_, std::vector<int64_t>& t_end_)
+      : dDelta(dDelta_), damp_rate(velocity_damper > 0 ? 2.0 * velocity_damper / dDelta_ : 0.0),
+        t_start(t_start_), t_end(t_end_) {}
+  double dDelta, damp_rate;
+  std::vector<int64_t>& t_start;
+  std::vector<int64_t>& t_end;
+  StepEnds ends;
+  StepStats st;
+  // The run's counters and phase times at the start, for the step's own.
+  int64_t density0 = 0, force0 = 0, updates0 = 0;
+  double phase0[PHASE_COUNT] = {};
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+
+  static constexpr int64_t TICKS = int64_t(1) << TICK_BITS;
+  static int64_t len(int rung) { return int64_t(1) << (TICK_BITS - rung); }  // of a rung's step
+  double time(int64_t ticks) const { return ticks_to_time(ticks, dDelta); }
+  double half_step(int64_t i) const { return 0.5 * time(t_end[i] - t_start[i]); }  // of i's current step
+};
 
 StepStats Simulation::step(double dDelta) {
   if (!(dDelta > 0)) throw std::invalid_argument("dDelta must be positive");
-  const auto started = std::chrono::steady_clock::now();
-  double phase_before[PHASE_COUNT];
-  std::copy(phase_seconds_, phase_seconds_ + PHASE_COUNT, phase_before);
+  BaseStep b(dDelta, cfg_.velocity_damper, t_start_, t_end_);
+  begin_step(b);
+  // Substep by substep to the next tick a particle's step ends at (the next sync):
+  // at the first every particle's step opens, later those that closed at the last.
+  for (int64_t T = 0; T < BaseStep::TICKS;) {
+    stop_if_interrupted(b);
+    T = substep(b, T, T == 0);
+    if (T < BaseStep::TICKS) check_substep_bound(b);
+  }
+  return end_step(b);
+}
+
+// Between substeps: a request to stop (a signal) ends the step at its start.
+void Simulation::stop_if_interrupted(const BaseStep& b) {
+  if (!interrupted || !interrupted()) return;
+  restore_saved();
+  throw StepInterrupted("step " + std::to_string(steps_ + 1) + " interrupted after " +
+                        std::to_string(b.st.substeps) + " substeps");
+}
+
+// A base step that needs more than max_substeps substeps is a fault, named by
+// its deepest particle.
+void Simulation::check_substep_bound(const BaseStep& b) {
+  if (cfg_.max_substeps <= 0 || b.st.substeps < cfg_.max_substeps) return;
+  int64_t deepest = 0;
+  for (int64_t i = 1; i < p_.size(); ++i)
+    if (p_.rung[i] > p_.rung[deepest]) deepest = i;
+  const int r = p_.rung[deepest];
+  fault(deepest, "on rung " + std::to_string(r) + " (a step of dDelta/2^" + std::to_string(r) + " = " +
+                     fmt(b.time(BaseStep::len(r))) + ") the base step dDelta = " + fmt(b.dDelta) +
+                     " needs more than " + std::to_string(cfg_.max_substeps) +
+                     " substeps (iSphMaxSubsteps); expected a dDelta nearer the particles' time steps");
+}
+
+// The synchronised start: forces if none are current, the state (with them)
+// saved for the guards, every particle's rung, and its step opened from tick 0.
+void Simulation::begin_step(BaseStep& b) {
+  std::copy(phase_seconds_, phase_seconds_ + PHASE_COUNT, b.phase0);
   // Each engine keeps its own thread count: another engine in this process (a
   // benchmark alternating 1 and 2 threads) may have set a different one since.
   use_threads(cfg_.threads);
-  StepStats st;
-  st.threads = thread_limit();
-  const int64_t n = p_.size();
+  b.st.threads = thread_limit();
   // A first force pass needs every particle's list current (not so after set_u or
   // set_vel following a partial substep, or after a restore).
   if (!density_ready_ || (!forces_ready_ && !nb_.gather_valid)) compute_density();
-  const int64_t d0 = density_interactions, f0 = force_interactions, u0 = particle_updates;
+  b.density0 = density_interactions;
+  b.force0 = force_interactions;
+  b.updates0 = particle_updates;
   if (!forces_ready_) {
     // A fault in this pass leaves the state as it is (the pass writes only its
     // outputs, and forces_ready_ stays false): the last step's saved start is no
@@ -506,166 +496,229 @@ StepStats Simulation::step(double dDelta) {
   saved_time_ = time_;
   // Rungs from the criteria at the synchronised start, then the neighbour limiter:
   // found at the end of the last step when nothing changed since.
-  if (next_rung_ready_ && next_rung_delta_ == dDelta) {
+  if (next_rung_ready_ && next_rung_delta_ == b.dDelta) {
     p_.rung = next_rung_;
   } else {
     renumber_lists();
-    start_rungs(dDelta);
+    start_rungs(b.dDelta);
   }
   next_rung_ready_ = false;
   saved_.rung = p_.rung;
-
-  const int TB = TICK_BITS;
-  const int64_t Tend = int64_t(1) << TB;
-  auto len = [&](int r) { return int64_t(1) << (TB - r); };
-  const double damp_rate = cfg_.velocity_damper > 0 ? 2.0 * cfg_.velocity_damper / dDelta : 0.0;
-  st.dt_min = dDelta;
-  st.dt_max = 0;
-  // Each particle's current step runs from tick t_start to t_end (of 2^TB per base
-  // step); a woken particle's step is cut short, so ends are stored, not derived.
-  // (Kept between steps: fresh 16 MB blocks at 128^3 cost their page faults every step.)
-  std::vector<int64_t>& t_start = t_start_;
-  std::vector<int64_t>& t_end = t_end_;
-  t_start.resize(n);
-  t_end.resize(n);
+  b.st.dt_min = b.dDelta;
+  b.st.dt_max = 0;
+  // (t_start, t_end kept between steps: fresh 16 MB blocks at 128^3 cost their page faults every step.)
+  const int64_t n = p_.size();
+  b.t_start.resize(n);
+  b.t_end.resize(n);
 #pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
   for (int64_t i = 0; i < n; ++i) {
-    t_start[i] = 0;
-    t_end[i] = len(p_.rung[i]);
+    b.t_start[i] = 0;
+    b.t_end[i] = BaseStep::len(p_.rung[i]);
   }
-  StepEnds ends;
-  ends.start(t_end);
-  bool all_open = true;  // at the first substep every step starts; later, the last substep's active ones
-  auto ticks_to_time = [&](int64_t ticks) { return sph::ticks_to_time(ticks, dDelta); };
-  int64_t T = 0;
-  auto poll = [&] {
-    if (interrupted && interrupted()) {
-      restore_saved();
-      throw StepInterrupted("step " + std::to_string(steps_ + 1) + " interrupted after " +
-                            std::to_string(st.substeps) + " substeps");
-    }
+  b.ends.start(b.t_end);
+}
+
+// One substep from tick T to the next sync Tn, which it returns: open and drift,
+// the density and forces the particles whose steps end at Tn need, their closing
+// kicks and new rungs, and the neighbours they wake.
+int64_t Simulation::substep(BaseStep& b, int64_t T, bool first) {
+  const int64_t n = p_.size();
+  const int64_t Tn = b.ends.next();
+  phase_ = "drift";
+  open_and_drift(b, first ? nullptr : &p_.active_list, Tn, b.time(Tn - T));
+  time_ = saved_time_ + b.time(Tn);
+  const int64_t nactive = (int64_t)p_.active_list.size();
+  mark_density_needs_of_active();
+  density_pass("density", nactive != n);  // a full substep rebuilds the cells
+  stop_if_interrupted(b);
+  force_pass("forces");
+  const bool base_end = Tn == BaseStep::TICKS;
+  close_steps(b, Tn, base_end);
+  // (With every particle active there is none to wake, and the symmetric force
+  // pass builds no scatter.)
+  if (cfg_.rung_limiter && !base_end && nactive < n) wake_neighbours(b, Tn);
+  ++b.st.substeps;
+  return Tn;
+}
+
+// The start of a substep: the opening kicks of the steps that start now (damping
+// first, as pkdgrav3; every particle's at a base step's first substep: openers
+// null), the drift by dt to tick Tn (owed by every cell: see integrate/drift.hpp),
+// and the active flags and list of the steps that end at Tn (in index order: each
+// thread's contiguous range, joined in thread order).
+void Simulation::open_and_drift(BaseStep& b, const std::vector<uint32_t>* openers, int64_t Tn, double dt) {
+  const int64_t n = p_.size();
+  const std::vector<int64_t>& t_start = b.t_start;
+  const std::vector<int64_t>& t_end = b.t_end;
+  auto open = [&](int64_t i) {
+    const double half = b.half_step(i);
+    if (b.damp_rate > 0) p_.vel.row(i) *= std::exp(-b.damp_rate * half);
+    p_.vpred.row(i) = p_.vel.row(i);
+    p_.thermal_pred[i] = p_.thermal[i];
+    kick(p_, i, half);
   };
-  while (T < Tend) {
-    poll();
-    const int64_t Tn = ends.next();  // the next sync: the earliest end of a particle's step
-    const double delta = ticks_to_time(Tn - T);
-    phase_ = "drift";
-    int64_t shortest = Tend, longest = 0;  // of the particle steps begun now
-    open_and_drift(t_start, t_end, all_open ? nullptr : &p_.active_list, ends, Tn, delta, dDelta, damp_rate,
-                   shortest, longest);
-    all_open = false;
-    if (longest > 0) {
-      st.dt_min = std::min(st.dt_min, ticks_to_time(shortest));
-      st.dt_max = std::max(st.dt_max, ticks_to_time(longest));
+  int64_t shortest = BaseStep::TICKS, longest = 0;  // of the particle steps opened now
+  if (openers) {
+    const int64_t nopen = (int64_t)openers->size();
+#pragma omp parallel for schedule(static) reduction(min : shortest) reduction(max : longest) if (nopen > PARALLEL_MIN)
+    for (int64_t k = 0; k < nopen; ++k) {
+      const int64_t i = (*openers)[k];
+      open(i);
+      shortest = std::min(shortest, t_end[i] - t_start[i]);
+      longest = std::max(longest, t_end[i] - t_start[i]);
     }
-    time_ = saved_time_ + ticks_to_time(Tn);
-    // Whose density the active particles (those whose step ends now) need.
-    const int64_t nactive = (int64_t)p_.active_list.size();
-    if (nactive == n) {  // (its density pass rebuilds the cells, bringing every particle to now)
-      p_.set_all_need_density();
-    } else {
-      if (cells_.skin > cells_.skin_max || cfg_.cell_skin <= 0) rebuild_cells();  // else an earlier substep's cells serve
-      if (!cells_.reach_valid) {
-        PhaseTimer timer(phase_seconds_[PHASE_CELLS]);
-        cells_.set_hmax(p_.fball);
-      }
-      PhaseTimer timer(phase_seconds_[PHASE_MARKING]);
-      mark_density_needs(p_, cells_, &drift_);
+  } else {
+#pragma omp parallel for schedule(static) reduction(min : shortest) reduction(max : longest) if (n > PARALLEL_MIN)
+    for (int64_t i = 0; i < n; ++i) {
+      open(i);
+      shortest = std::min(shortest, t_end[i] - t_start[i]);
+      longest = std::max(longest, t_end[i] - t_start[i]);
     }
-    density_pass("density", nactive != n);  // a full substep rebuilds the cells
-    poll();
-    force_pass("forces");
-    // Closing kicks and new rungs of the active particles.
-    const bool base_end = (Tn == Tend);
-    int64_t bad_thermal = n;  // the first particle whose thermal variable went non-positive
-#pragma omp parallel for schedule(static) reduction(min : bad_thermal) if (nactive > PARALLEL_MIN)
-    for (int64_t k = 0; k < nactive; ++k) {
-      const int64_t i = p_.active_list[k];
-      const double half = 0.5 * ticks_to_time(t_end[i] - t_start[i]);
-      p_.vel.row(i) += p_.acc.row(i) * half;
-      speeds_.touch(cells_, i);
-      p_.thermal[i] += p_.dthermal[i] * half;
-      p_.vpred.row(i) = p_.vel.row(i);
-      p_.thermal_pred[i] = p_.thermal[i];
-      if (!(p_.thermal[i] > 0) || !std::isfinite(p_.thermal[i])) bad_thermal = std::min(bad_thermal, i);
-      update_thermo(p_, eos_, i);
-      if (base_end) continue;
-      const int r = p_.rung[i];
-      int rn = rung_from_dt(criterion_dt(p_, i, cfg_), dDelta, cfg_);
-      if (cfg_.rung_limiter) rn = std::max(rn, force_scratch_.max_nb_rung[i] - 2);
-      rn = std::min(rn, rung_limit(cfg_));
-      while (rn < r && Tn % len(rn) != 0) ++rn;  // a longer step must start on its own grid
-      p_.rung[i] = rn;
-      t_start[i] = Tn;
-      t_end[i] = Tn + len(rn);
-    }
-    if (!base_end) ends.add_all(p_.active_list, t_end);
-    if (bad_thermal < n)
-      fault(bad_thermal, std::string(cfg_.isentropic ? "entropy function A" : "internal energy u") + " = " +
-                         fmt(p_.thermal[bad_thermal]) + " is not positive");
-    // Wake-up (Saitoh & Makino 2009): an inactive neighbour more than two rungs
-    // above an active particle has its step cut short to end on the limiter's
-    // grid, its opening kick corrected to the shorter step. (With every particle
-    // active there is none to wake, and the symmetric force pass builds no scatter.)
-    if (cfg_.rung_limiter && !base_end && nactive < n) {
-      for (int64_t k = 0; k < nactive; ++k) {
-        const int64_t i = p_.active_list[k];
-        const int floor_rung = (int)p_.rung[i] - 2;
-        if (floor_rung <= 0) continue;
-        auto wake = [&](int64_t j) {
-          if (p_.active[j] || (int)p_.rung[j] >= floor_rung) return;
-          const int64_t L = len(floor_rung);
-          const int64_t end = (Tn / L + 1) * L;  // the next end a rung floor_rung step can have
-          if (end >= t_end[j]) return;
-          ends.move((uint32_t)j, t_end[j], end);
-          const double cut = 0.5 * (ticks_to_time(t_end[j] - t_start[j]) - ticks_to_time(end - t_start[j]));
-          p_.vel.row(j) -= p_.acc.row(j) * cut;
-          p_.thermal[j] -= p_.dthermal[j] * cut;
-          speeds_.touch(cells_, j);
-          t_end[j] = end;
-          p_.rung[j] = floor_rung;
-        };
-        for (uint32_t j : nb_.gather(i)) wake(j);
-        for (int64_t s = nb_.scatter_start[k]; s < nb_.scatter_start[k + 1]; ++s) wake(nb_.scatter[s]);
-      }
-    }
-    T = Tn;
-    ++st.substeps;
-    if (cfg_.max_substeps > 0 && st.substeps >= cfg_.max_substeps && T < Tend) {
-      int64_t deepest = 0;
-      for (int64_t i = 1; i < n; ++i)
-        if (p_.rung[i] > p_.rung[deepest]) deepest = i;
-      const int r = p_.rung[deepest];
-      fault(deepest, "on rung " + std::to_string(r) + " (a step of dDelta/2^" + std::to_string(r) + " = " +
-                         fmt(ticks_to_time(len(r))) + ") the base step dDelta = " + fmt(dDelta) +
-                         " needs more than " + std::to_string(cfg_.max_substeps) +
-                         " substeps (iSphMaxSubsteps); expected a dDelta nearer the particles' time steps");
-    }
+    speeds_.invalidate(cells_);
   }
+  if (longest > 0) {
+    b.st.dt_min = std::min(b.st.dt_min, b.time(shortest));
+    b.st.dt_max = std::max(b.st.dt_max, b.time(longest));
+  }
+  speeds_.refresh(p_, cells_);  // the cells whose particles were kicked since (every cell at a step's first substep)
+  std::vector<uint32_t> ending;
+  if (b.ends.take(Tn, t_end, ending)) {
+    // The flags of the last substep's active particles (of every particle at a step's first) cleared.
+    if (openers) for (uint32_t i : p_.active_list) p_.active[i] = 0;
+    else std::fill(p_.active.begin(), p_.active.end(), 0);
+    for (uint32_t i : ending) p_.active[i] = 1;
+    p_.active_list.swap(ending);
+  } else {  // many end now: a scan sets every flag
+    indices_where(n, p_.active_list, [&](int64_t i) { return (p_.active[i] = t_end[i] == Tn) != 0; });
+  }
+  drift_.add(dt, cells_);
+  if (!cfg_.lazy_drift) drift_.catch_up_all(p_, cells_);
+  cells_.skin += std::sqrt(speeds_.v2max()) * dt;  // no particle moved further from its cell
+  check_drift(dt);
+}
+
+// The guard against a substep's drift of more than half the box along an axis.
+void Simulation::check_drift(double dt) {
+  auto too_far = [&](int64_t i, int a) { return !(std::fabs(p_.vel(i, a) * dt) <= 0.5 * cfg_.box[a]); };
+  for (int k = 0; k < cfg_.dim; ++k) {
+    if (speeds_.vabs_max(k) * dt <= 0.5 * cfg_.box[k]) continue;
+    // |v dt| rounds as |v| dt does, so the bound finds every particle the test below does.
+    const int64_t bad = first_where(p_.size(), [&](int64_t i) {
+      for (int a = 0; a < cfg_.dim; ++a)
+        if (too_far(i, a)) return true;
+      return false;
+    });
+    int axis = 0;
+    while (!too_far(bad, axis)) ++axis;
+    const double dx = p_.vel(bad, axis) * dt;
+    fault(bad, std::string("moved ") + fmt(dx) + " along " + AXIS[axis] + " in one substep of " + fmt(dt) +
+                   ", more than half the box (" + fmt(0.5 * cfg_.box[axis]) + "); the time step is too long");
+  }
+}
+
+// Whose density the active particles (those whose steps end now) need: every
+// particle's at a full substep (whose density pass rebuilds the cells, bringing
+// every particle to now), else those mark_density_needs finds.
+void Simulation::mark_density_needs_of_active() {
+  if ((int64_t)p_.active_list.size() == p_.size()) {
+    p_.set_all_need_density();
+    return;
+  }
+  if (cells_.skin > cells_.skin_max || cfg_.cell_skin <= 0) rebuild_cells();  // else an earlier substep's cells serve
+  if (!cells_.reach_valid) {
+    PhaseTimer timer(phase_seconds_[PHASE_CELLS]);
+    cells_.set_hmax(p_.fball);
+  }
+  PhaseTimer timer(phase_seconds_[PHASE_MARKING]);
+  mark_density_needs(p_, cells_, &drift_);
+}
+
+// The closing kicks of the steps that end at Tn, and (but at the base step's
+// end) each such particle's next step: its rung from the criteria and the
+// limiter, starting at Tn.
+void Simulation::close_steps(BaseStep& b, int64_t Tn, bool base_end) {
+  const int64_t n = p_.size(), nactive = (int64_t)p_.active_list.size();
+  int64_t bad_thermal = n;  // the first particle whose thermal variable went non-positive
+#pragma omp parallel for schedule(static) reduction(min : bad_thermal) if (nactive > PARALLEL_MIN)
+  for (int64_t k = 0; k < nactive; ++k) {
+    const int64_t i = p_.active_list[k];
+    kick(p_, i, b.half_step(i));
+    speeds_.touch(cells_, i);
+    p_.vpred.row(i) = p_.vel.row(i);
+    p_.thermal_pred[i] = p_.thermal[i];
+    if (!(p_.thermal[i] > 0) || !std::isfinite(p_.thermal[i])) bad_thermal = std::min(bad_thermal, i);
+    update_thermo(p_, eos_, i);
+    if (base_end) continue;
+    const int r = p_.rung[i];
+    int rn = rung_from_dt(criterion_dt(p_, i, cfg_), b.dDelta, cfg_);
+    if (cfg_.rung_limiter) rn = std::max(rn, force_scratch_.max_nb_rung[i] - 2);
+    rn = std::min(rn, rung_limit(cfg_));
+    while (rn < r && Tn % BaseStep::len(rn) != 0) ++rn;  // a longer step must start on its own grid
+    p_.rung[i] = rn;
+    b.t_start[i] = Tn;
+    b.t_end[i] = Tn + BaseStep::len(rn);
+  }
+  if (!base_end) b.ends.add_all(p_.active_list, b.t_end);
+  if (bad_thermal < n)
+    fault(bad_thermal, std::string(cfg_.isentropic ? "entropy function A" : "internal energy u") + " = " +
+                           fmt(p_.thermal[bad_thermal]) + " is not positive");
+}
+
+// Wake-up (Saitoh & Makino 2009): an inactive neighbour more than two rungs
+// above an active particle has its step cut short to end on the limiter's grid,
+// its opening kick corrected to the shorter step.
+void Simulation::wake_neighbours(BaseStep& b, int64_t Tn) {
+  const int64_t nactive = (int64_t)p_.active_list.size();
+  for (int64_t k = 0; k < nactive; ++k) {
+    const int64_t i = p_.active_list[k];
+    const int floor_rung = (int)p_.rung[i] - 2;
+    if (floor_rung <= 0) continue;
+    auto wake = [&](int64_t j) {
+      if (p_.active[j] || (int)p_.rung[j] >= floor_rung) return;
+      const int64_t L = BaseStep::len(floor_rung);
+      const int64_t end = (Tn / L + 1) * L;  // the next end a rung floor_rung step can have
+      if (end >= b.t_end[j]) return;
+      b.ends.move((uint32_t)j, b.t_end[j], end);
+      const double cut = 0.5 * (b.time(b.t_end[j] - b.t_start[j]) - b.time(end - b.t_start[j]));
+      kick(p_, j, -cut);
+      speeds_.touch(cells_, j);
+      b.t_end[j] = end;
+      p_.rung[j] = floor_rung;
+    };
+    for (uint32_t j : nb_.gather(i)) wake(j);
+    for (int64_t s = nb_.scatter_start[k]; s < nb_.scatter_start[k + 1]; ++s) wake(nb_.scatter[s]);
+  }
+}
+
+// The step's statistics, the next step's rungs while this step's lists are
+// current, and the re-sort.
+StepStats Simulation::end_step(BaseStep& b) {
   drift_.clear();  // the last substep was a full one: every particle is current
   ++steps_;
+  StepStats& st = b.st;
+  const int64_t n = p_.size();
   st.time = time_;
   st.rung_histogram = histogram(n, TICK_BITS + 1, [&](int64_t i) { return saved_.rung[i]; });  // (rungs <= TICK_BITS)
   while (st.rung_histogram.size() > 1 && st.rung_histogram.back() == 0) st.rung_histogram.pop_back();
-  st.density_interactions = density_interactions - d0;
-  st.force_interactions = force_interactions - f0;
-  st.particle_updates = particle_updates - u0;
+  st.density_interactions = density_interactions - b.density0;
+  st.force_interactions = force_interactions - b.force0;
+  st.particle_updates = particle_updates - b.updates0;
   // The next step's rungs while this step's closing lists are current (the sort
   // below does not renumber them), kept aside: rung stays what this step used.
   if (nb_.gather_valid) {
     const IntArray used = p_.rung;
-    start_rungs(dDelta);
+    start_rungs(b.dDelta);
     next_rung_ = p_.rung;
     p_.rung = used;  // copied into its buffer (same size): numpy views stay valid
-    next_rung_delta_ = dDelta;
+    next_rung_delta_ = b.dDelta;
     next_rung_ready_ = true;
   }
   sort_by_cell();
-  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - b.started).count();
   double timed = 0;
   for (int k = 0; k < PHASE_COUNT; ++k) {
     if (k == PHASE_INTEGRATE) continue;
-    st.phase_seconds[k] = phase_seconds_[k] - phase_before[k];
+    st.phase_seconds[k] = phase_seconds_[k] - b.phase0[k];
     timed += st.phase_seconds[k];
   }
   st.phase_seconds[PHASE_INTEGRATE] = st.seconds - timed;  // kicks, drift, rungs, limiter, bookkeeping

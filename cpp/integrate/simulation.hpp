@@ -20,8 +20,6 @@
 
 namespace sph {
 
-class StepEnds;
-
 struct SimulationFault : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
@@ -96,11 +94,20 @@ class Simulation {
   void rebuild_cells();
   void density_pass(const char* when, bool cells_current = false);
   void force_pass(const char* when);
+  // The base step's phases (integrate/simulation.cpp).
+  struct BaseStep;
+  void begin_step(BaseStep& b);
+  int64_t substep(BaseStep& b, int64_t T, bool first);
   // openers: the particles whose steps start now (null: all of them); the last
   // substep's active list, read before this one's replaces it.
-  void open_and_drift(const std::vector<int64_t>& t_start, const std::vector<int64_t>& t_end,
-                      const std::vector<uint32_t>* openers, StepEnds& ends, int64_t Tn, double dt,
-                      double dDelta, double damp_rate, int64_t& shortest, int64_t& longest);
+  void open_and_drift(BaseStep& b, const std::vector<uint32_t>* openers, int64_t Tn, double dt);
+  void check_drift(double dt);
+  void mark_density_needs_of_active();
+  void close_steps(BaseStep& b, int64_t Tn, bool base_end);
+  void wake_neighbours(BaseStep& b, int64_t Tn);
+  void stop_if_interrupted(const BaseStep& b);
+  void check_substep_bound(const BaseStep& b);
+  StepStats end_step(BaseStep& b);
   void restore_saved();  // back to the state at the start of the base step
   // vpred, thermal_pred, rho^(gamma-1), u, P, c and Balsara from the saved or checkpointed
   // arrays, at a synchronised point (the same bits as the passes that wrote them).
