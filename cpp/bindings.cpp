@@ -50,39 +50,31 @@ py::dict stats_dict(const StepStats& st) {
   return d;
 }
 
-}  // namespace
+using Radii = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
-PYBIND11_MODULE(_engine, m) {
-  m.doc() = "sphtest's compiled SPH engine";
-  py::register_exception<SimulationFault>(m, "SimulationFault", PyExc_RuntimeError);
-  py::register_exception<StepInterrupted>(m, "StepInterrupted", PyExc_RuntimeError);
-#ifdef _OPENMP
-  m.attr("openmp") = true;
-#else
-  m.attr("openmp") = false;
-#endif
+// W or dW/dr of each radius in r, as an array of r's shape.
+template <typename F>
+py::array_t<double> of_each_radius(const Radii& r, F f) {
+  py::array_t<double> out(r.request().shape);
+  double* op = static_cast<double*>(out.request().ptr);
+  const double* ip = r.data();
+  for (py::ssize_t i = 0; i < r.size(); ++i) op[i] = f(ip[i]);
+  return out;
+}
 
-  m.def("kernel_w", [](int type, int dim, py::array_t<double> r, double H) {
-    Kernel K(type, dim);
-    auto in = r.unchecked();
-    py::array_t<double> out(r.request().shape);
-    auto o = out.mutable_unchecked();
-    double* op = static_cast<double*>(out.request().ptr);
-    const double* ip = static_cast<const double*>(r.request().ptr);
-    for (py::ssize_t i = 0; i < r.size(); ++i) op[i] = K.W(ip[i], H);
-    (void)in; (void)o;
-    return out;
+void bind_kernels(py::module_& m) {
+  m.def("kernel_w", [](int type, int dim, const Radii& r, double H) {
+    const Kernel K(type, dim);
+    return of_each_radius(r, [&](double x) { return K.W(x, H); });
   }, py::arg("type"), py::arg("dim"), py::arg("r"), py::arg("H"), "W(r, H) with support radius H = fBall");
-  m.def("kernel_dwdr", [](int type, int dim, py::array_t<double> r, double H) {
-    Kernel K(type, dim);
-    py::array_t<double> out(r.request().shape);
-    double* op = static_cast<double*>(out.request().ptr);
-    const double* ip = static_cast<const double*>(r.request().ptr);
-    for (py::ssize_t i = 0; i < r.size(); ++i) op[i] = K.dWdr(ip[i], H);
-    return out;
+  m.def("kernel_dwdr", [](int type, int dim, const Radii& r, double H) {
+    const Kernel K(type, dim);
+    return of_each_radius(r, [&](double x) { return K.dWdr(x, H); });
   }, py::arg("type"), py::arg("dim"), py::arg("r"), py::arg("H"));
   m.def("kernel_norm", &kernel_norm, py::arg("type"), py::arg("dim"));
+}
 
+void bind_config(py::module_& m) {
   py::class_<Config>(m, "Config")
       .def(py::init<>())
       .def_readwrite("dim", &Config::dim)
@@ -115,43 +107,48 @@ PYBIND11_MODULE(_engine, m) {
       .def_readwrite("lazy_drift", &Config::lazy_drift)
       .def_readwrite("symmetric_forces", &Config::symmetric_forces)
       .def_readwrite("cell_skin", &Config::cell_skin);
+}
 
+// One base step with Python's signals (and stop(), if given) polled between substeps.
+py::dict step_polling(Simulation& s, double dDelta, py::object stop) {
+  // Between substeps: Python's signal handlers run (a Ctrl-C's KeyboardInterrupt,
+  // or a handler of the caller's), then stop() if given; either ends the step,
+  // restored to its start, and the Python exception (if any) is raised here.
+  std::unique_ptr<py::error_already_set> raised;
+  s.interrupted = [&]() {
+    py::gil_scoped_acquire gil;
+    try {
+      if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+      return !stop.is_none() && stop().cast<bool>();
+    } catch (py::error_already_set& err) {
+      raised = std::make_unique<py::error_already_set>(std::move(err));
+      return true;
+    }
+  };
+  StepStats st;
+  try {
+    py::gil_scoped_release release;
+    st = s.step(dDelta);
+  } catch (const StepInterrupted&) {
+    s.interrupted = nullptr;
+    if (raised) throw *raised;
+    throw;
+  } catch (...) {
+    s.interrupted = nullptr;
+    throw;
+  }
+  s.interrupted = nullptr;
+  return stats_dict(st);
+}
+
+void bind_simulation(py::module_& m) {
   py::class_<Simulation>(m, "Simulation")
       .def(py::init([](const Vec3Array& pos, const Vec3Array& vel, const ScalarArray& mass, const ScalarArray& u,
                        const Config& cfg, double time) { return new Simulation(pos, vel, mass, u, cfg, time); }),
            py::arg("pos"), py::arg("vel"), py::arg("mass"), py::arg("u"), py::arg("config"), py::arg("time") = 0.0)
       .def("compute_density", &Simulation::compute_density, py::call_guard<py::gil_scoped_release>())
       .def("compute_forces", &Simulation::compute_forces, py::call_guard<py::gil_scoped_release>())
-      .def("step", [](Simulation& s, double dDelta, py::object stop) {
-             // Between substeps: Python's signal handlers run (a Ctrl-C's KeyboardInterrupt,
-             // or a handler of the caller's), then stop() if given; either ends the step,
-             // restored to its start, and the Python exception (if any) is raised here.
-             std::unique_ptr<py::error_already_set> raised;
-             s.interrupted = [&]() {
-               py::gil_scoped_acquire gil;
-               try {
-                 if (PyErr_CheckSignals() != 0) throw py::error_already_set();
-                 return !stop.is_none() && stop().cast<bool>();
-               } catch (py::error_already_set& err) {
-                 raised = std::make_unique<py::error_already_set>(std::move(err));
-                 return true;
-               }
-             };
-             StepStats st;
-             try {
-               py::gil_scoped_release release;
-               st = s.step(dDelta);
-             } catch (const StepInterrupted&) {
-               s.interrupted = nullptr;
-               if (raised) throw *raised;
-               throw;
-             } catch (...) {
-               s.interrupted = nullptr;
-               throw;
-             }
-             s.interrupted = nullptr;
-             return stats_dict(st);
-           }, py::arg("dDelta"), py::arg("stop") = py::none())
+      .def("step", &step_polling, py::arg("dDelta"), py::arg("stop") = py::none())
       .def("marked_for", &Simulation::marked_for, py::arg("active"))
       .def("set_u", &Simulation::set_u, py::arg("u"))
       .def("set_vel", &Simulation::set_vel, py::arg("vel"))
@@ -187,4 +184,20 @@ PYBIND11_MODULE(_engine, m) {
 #undef VEC3
 #undef SCALAR
 #undef SCALAR_AS
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_engine, m) {
+  m.doc() = "sphtest's compiled SPH engine";
+  py::register_exception<SimulationFault>(m, "SimulationFault", PyExc_RuntimeError);
+  py::register_exception<StepInterrupted>(m, "StepInterrupted", PyExc_RuntimeError);
+#ifdef _OPENMP
+  m.attr("openmp") = true;
+#else
+  m.attr("openmp") = false;
+#endif
+  bind_kernels(m);
+  bind_config(m);
+  bind_simulation(m);
 }
