@@ -38,6 +38,100 @@ AxisPlan axis_plan(int n, double w, double H_max, double skin, int k) {
   // particle (each up to skin outside its cell) stays within (k - 1) / 2 of that.
   return {m, k, (n / m) * w * (k - 1) / (2.0 * MARGIN) - skin};
 }
+
+// The blocks along each axis and the colours repeating along it; blocks are
+// numbered x fastest.
+struct BlockGrid {
+  int blocks[3], colours[3];
+  int64_t count() const { return (int64_t)blocks[0] * blocks[1] * blocks[2]; }
+  void coords_of(int64_t b, int bc[3]) const {
+    bc[0] = (int)(b % blocks[0]);
+    bc[1] = (int)((b / blocks[0]) % blocks[1]);
+    bc[2] = (int)(b / ((int64_t)blocks[0] * blocks[1]));
+  }
+};
+
+std::vector<int> block_colours(const BlockGrid& g) {
+  const int* ncol = g.colours;
+  std::vector<int> colour(g.count());
+  for (int64_t b = 0; b < g.count(); ++b) {
+    int bc[3];
+    g.coords_of(b, bc);
+    colour[b] = bc[0] % ncol[0] + ncol[0] * (bc[1] % ncol[1] + ncol[1] * (bc[2] % ncol[2]));
+  }
+  return colour;
+}
+
+// Each block's rank: the blocks ranked by colour, then by block index.
+std::vector<int64_t> ranks_by_colour(const std::vector<int>& colour, int ncolours) {
+  const int64_t nblocks = (int64_t)colour.size();
+  std::vector<int64_t> rank(nblocks), per_colour(ncolours + 1, 0);
+  for (int64_t b = 0; b < nblocks; ++b) ++per_colour[colour[b] + 1];
+  for (int c = 0; c < ncolours; ++c) per_colour[c + 1] += per_colour[c];
+  for (int64_t b = 0; b < nblocks; ++b) rank[b] = per_colour[colour[b]]++;
+  return rank;
+}
+
+// Each cell's block; the cells bucketed by the rank of their block, each bucket
+// in Morton order (`cells`, with `block_start` into it).
+void bucket_cells(const CellList& cl, const BlockGrid& g, const std::vector<int64_t>& rank,
+                  std::vector<int64_t>& cells, std::vector<int64_t>& block_start) {
+  const int* nb = g.blocks;
+  const int64_t nc = cl.ncells(), nblocks = g.count();
+  std::vector<int64_t> block_of(nc);
+  for (int64_t c = 0; c < nc; ++c) {
+    int cc[3];
+    cl.cell_coords(c, cc);
+    int64_t b = 0;
+    for (int k = 2; k >= 0; --k) b = b * nb[k] + (int64_t)cc[k] * nb[k] / cl.ncell[k];
+    block_of[c] = rank[b];
+  }
+  std::vector<int64_t> count(nblocks + 1, 0);
+  for (int64_t c = 0; c < nc; ++c) ++count[block_of[c] + 1];
+  for (int64_t r = 0; r < nblocks; ++r) count[r + 1] += count[r];
+  block_start = count;
+  cells.resize(nc);
+  for (int64_t c : cl.morton) cells[count[block_of[c]]++] = c;
+}
+
+// Neighbours by rank: the blocks fewer than k blocks away along every axis of k
+// colours, which may add to the same particles (on an axis of few blocks some
+// offsets name the same block); each block lists those of a later colour.
+void link_later_blocks(const BlockGrid& g, const std::vector<int>& colour, const std::vector<int64_t>& rank,
+                       ForceBlocks& fb) {
+  const int* nb = g.blocks;
+  const int64_t nblocks = g.count();
+  std::vector<std::vector<int64_t>> later_of(nblocks);
+  fb.earlier_count.assign(nblocks, 0);
+  int reach[3];
+  for (int k = 0; k < 3; ++k) reach[k] = g.colours[k] - 1;
+  std::vector<int64_t> around;
+  for (int64_t b = 0; b < nblocks; ++b) {
+    int bc[3];
+    g.coords_of(b, bc);
+    around.clear();
+    for (int dz = -reach[2]; dz <= reach[2]; ++dz)
+      for (int dy = -reach[1]; dy <= reach[1]; ++dy)
+        for (int dx = -reach[0]; dx <= reach[0]; ++dx) {
+          const int d[3] = {dx, dy, dz};
+          int64_t o = 0;
+          for (int k = 2; k >= 0; --k) o = o * nb[k] + (bc[k] + d[k] + nb[k]) % nb[k];
+          if (colour[o] > colour[b]) around.push_back(o);
+        }
+    std::sort(around.begin(), around.end());
+    around.erase(std::unique(around.begin(), around.end()), around.end());
+    for (int64_t o : around) {
+      later_of[rank[b]].push_back(rank[o]);
+      ++fb.earlier_count[rank[o]];
+    }
+  }
+  fb.later_start.assign(1, 0);
+  fb.later.clear();
+  for (const auto& l : later_of) {
+    fb.later.insert(fb.later.end(), l.begin(), l.end());
+    fb.later_start.push_back((int64_t)fb.later.size());
+  }
+}
 }  // namespace
 
 void ForceBlocks::plan(const CellList& cl, double H_max) {
@@ -68,71 +162,11 @@ void ForceBlocks::plan(const CellList& cl, double H_max) {
   // the same as the last plan's at most full passes (only H_split moves).
   if (std::equal(shape, shape + 9, shape_)) return;
   std::copy(shape, shape + 9, shape_);
-  auto coords_of = [&](int64_t b, int bc[3]) {
-    bc[0] = (int)(b % nb[0]);
-    bc[1] = (int)((b / nb[0]) % nb[1]);
-    bc[2] = (int)(b / ((int64_t)nb[0] * nb[1]));
-  };
-  std::vector<int> colour(nblocks);
-  for (int64_t b = 0; b < nblocks; ++b) {
-    int bc[3];
-    coords_of(b, bc);
-    colour[b] = bc[0] % ncol[0] + ncol[0] * (bc[1] % ncol[1] + ncol[1] * (bc[2] % ncol[2]));
-  }
-  // The blocks ranked by colour, then by block index.
-  std::vector<int64_t> rank(nblocks), per_colour(ncolours + 1, 0);
-  for (int64_t b = 0; b < nblocks; ++b) ++per_colour[colour[b] + 1];
-  for (int c = 0; c < ncolours; ++c) per_colour[c + 1] += per_colour[c];
-  for (int64_t b = 0; b < nblocks; ++b) rank[b] = per_colour[colour[b]]++;
-  // Each cell's block; the cells bucketed by the rank of their block, each bucket in Morton order.
-  const int64_t nc = cl.ncells();
-  std::vector<int64_t> block_of(nc);
-  for (int64_t c = 0; c < nc; ++c) {
-    int cc[3];
-    cl.cell_coords(c, cc);
-    int64_t b = 0;
-    for (int k = 2; k >= 0; --k) b = b * nb[k] + (int64_t)cc[k] * nb[k] / cl.ncell[k];
-    block_of[c] = rank[b];
-  }
-  std::vector<int64_t> count(nblocks + 1, 0);
-  for (int64_t c = 0; c < nc; ++c) ++count[block_of[c] + 1];
-  for (int64_t r = 0; r < nblocks; ++r) count[r + 1] += count[r];
-  block_start = count;
-  cells.resize(nc);
-  for (int64_t c : cl.morton) cells[count[block_of[c]]++] = c;
-  // Neighbours by rank: the blocks fewer than k blocks away along every axis of k
-  // colours, which may add to the same particles (on an axis of few blocks some
-  // offsets name the same block).
-  std::vector<std::vector<int64_t>> later_of(nblocks);
-  earlier_count.assign(nblocks, 0);
-  int reach[3];
-  for (int k = 0; k < 3; ++k) reach[k] = ncol[k] - 1;
-  std::vector<int64_t> around;
-  for (int64_t b = 0; b < nblocks; ++b) {
-    int bc[3];
-    coords_of(b, bc);
-    around.clear();
-    for (int dz = -reach[2]; dz <= reach[2]; ++dz)
-      for (int dy = -reach[1]; dy <= reach[1]; ++dy)
-        for (int dx = -reach[0]; dx <= reach[0]; ++dx) {
-          const int d[3] = {dx, dy, dz};
-          int64_t o = 0;
-          for (int k = 2; k >= 0; --k) o = o * nb[k] + (bc[k] + d[k] + nb[k]) % nb[k];
-          if (colour[o] > colour[b]) around.push_back(o);
-        }
-    std::sort(around.begin(), around.end());
-    around.erase(std::unique(around.begin(), around.end()), around.end());
-    for (int64_t o : around) {
-      later_of[rank[b]].push_back(rank[o]);
-      ++earlier_count[rank[o]];
-    }
-  }
-  later_start.assign(1, 0);
-  later.clear();
-  for (const auto& l : later_of) {
-    later.insert(later.end(), l.begin(), l.end());
-    later_start.push_back((int64_t)later.size());
-  }
+  const BlockGrid grid{{nb[0], nb[1], nb[2]}, {ncol[0], ncol[1], ncol[2]}};
+  const std::vector<int> colour = block_colours(grid);
+  const std::vector<int64_t> rank = ranks_by_colour(colour, ncolours);
+  bucket_cells(cl, grid, rank, cells, block_start);
+  link_later_blocks(grid, colour, rank, *this);
 }
 
 int64_t ForceBlocks::unordered_conflicts() const {

@@ -94,6 +94,57 @@ void mark_inactive_cell(Particles& p, const CellList& cells, int64_t c, double H
   }
 }
 
+// Whether a cell has an active particle within the cells any batch around it
+// would copy (reach + 2 skin): most of a tube's quiet side has none, and skips
+// its batches.
+std::vector<uint8_t> cells_near_active(const Particles& p, const CellList& cells) {
+  std::vector<uint8_t> active_near(cells.ncells(), 0);
+  for (uint32_t i : p.active_list) active_near[cells.cell_of[i]] = 1;
+  double walk = 0.0;
+  for (int64_t c = 0; c < cells.ncells(); ++c) walk = std::max({walk, cells.reach[c], cells.hmax[c]});
+  walk += 2 * cells.skin;
+  int span = 0;
+  for (int k = 0; k < cells.dim; ++k) span = std::max(span, (int)std::ceil(walk / cells.width[k]));
+  cells.max_filter(active_near, span);
+  return active_near;
+}
+
+// The cells the marking's batches copy, drifted to now: those around the
+// searching cells `todo` (of largest support hmax) from the active side, every
+// cell from the inactive one.
+void drift_for_marking(Particles& p, const CellList& cells, Drift& drift, bool from_active,
+                       const std::vector<int64_t>& todo, const std::vector<double>& hmax) {
+  if (!from_active) {
+    drift.catch_up_all(p, cells);
+    return;
+  }
+  for (size_t t = 0; t < todo.size(); ++t) {
+    if (hmax[t] == 0.0) continue;
+    int cc[3];
+    cells.cell_coords(todo[t], cc);
+    drift.need(cells, cc, cc, std::max(hmax[t], cells.reach[todo[t]]));
+  }
+  drift.catch_up_needed(p, cells);
+}
+
+// The flags are the marks, so the flagged particles in index order are the
+// density list: found by a parallel scan, unless the active side's marks (per
+// thread, `marked`, from_active) are so few that one thread's sort of them is
+// cheaper (a serial sort of many holds the other threads).
+void list_marked(Particles& p, bool from_active, const std::vector<ThreadVector<uint32_t>>& marked) {
+  const int64_t n = p.size();
+  size_t nmarked = 0;
+  for (const auto& m : marked) nmarked += m.size();
+  if (from_active && nmarked * 16 < (size_t)n) {
+    p.density_list.clear();
+    for (const auto& m : marked) p.density_list.insert(p.density_list.end(), m.begin(), m.end());
+    std::sort(p.density_list.begin(), p.density_list.end());
+    p.density_list.erase(std::unique(p.density_list.begin(), p.density_list.end()), p.density_list.end());
+  } else {
+    indices_where(n, p.density_list, [&](int64_t i) { return p.needs_density[i] != 0; });
+  }
+}
+
 }  // namespace
 
 void mark_density_needs(Particles& p, const CellList& cells, Drift* drift) {
@@ -107,17 +158,7 @@ void mark_density_needs(Particles& p, const CellList& cells, Drift* drift) {
   } else {
 #pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
     for (int64_t i = 0; i < n; ++i) p.needs_density[i] = p.active[i];
-    // Whether a cell has an active particle within the cells any batch around it
-    // would copy (reach + 2 skin): most of a tube's quiet side has none, and
-    // skips its batches.
-    active_near.assign(cells.ncells(), 0);
-    for (uint32_t i : p.active_list) active_near[cells.cell_of[i]] = 1;
-    double walk = 0.0;
-    for (int64_t c = 0; c < cells.ncells(); ++c) walk = std::max({walk, cells.reach[c], cells.hmax[c]});
-    walk += 2 * cells.skin;
-    int span = 0;
-    for (int k = 0; k < cells.dim; ++k) span = std::max(span, (int)std::ceil(walk / cells.width[k]));
-    cells.max_filter(active_near, span);
+    active_near = cells_near_active(p, cells);
   }
   // The cells to search from: those of the active particles, or every cell.
   const std::vector<int64_t> todo = from_active ? cells_of(p.active_list, cells) : cells.morton;
@@ -130,17 +171,7 @@ void mark_density_needs(Particles& p, const CellList& cells, Drift* drift) {
   for (int64_t t = 0; t < ntodo; ++t)
     hmax[t] = cell_max(cells, todo[t], [&](int64_t i) { return (bool)p.active[i] == from_active; },
                        [&](int64_t i) { return fball[i]; });
-  if (drift && from_active) {  // the cells the batches below copy, drifted to now
-    for (int64_t t = 0; t < ntodo; ++t) {
-      if (hmax[t] == 0.0) continue;
-      int cc[3];
-      cells.cell_coords(todo[t], cc);
-      drift->need(cells, cc, cc, std::max(hmax[t], cells.reach[todo[t]]));
-    }
-    drift->catch_up_needed(p, cells);
-  } else if (drift) {
-    drift->catch_up_all(p, cells);
-  }
+  if (drift) drift_for_marking(p, cells, *drift, from_active, todo, hmax);
   std::vector<ThreadVector<uint32_t>> marked;  // per thread, from_active
 #pragma omp parallel if (n > PARALLEL_MIN)
   {
@@ -157,19 +188,7 @@ void mark_density_needs(Particles& p, const CellList& cells, Drift* drift) {
       else mark_inactive_cell(p, cells, c, Hmax, active_near, s);
     }
   }
-  // The flags are the marks, so the flagged particles in index order are the list:
-  // found by a parallel scan, unless so few are marked that one thread's sort of
-  // them is cheaper (a serial sort of many holds the other threads).
-  size_t nmarked = 0;
-  for (const auto& m : marked) nmarked += m.size();
-  if (from_active && nmarked * 16 < (size_t)n) {
-    p.density_list.clear();
-    for (const auto& m : marked) p.density_list.insert(p.density_list.end(), m.begin(), m.end());
-    std::sort(p.density_list.begin(), p.density_list.end());
-    p.density_list.erase(std::unique(p.density_list.begin(), p.density_list.end()), p.density_list.end());
-  } else {
-    indices_where(n, p.density_list, [&](int64_t i) { return p.needs_density[i] != 0; });
-  }
+  list_marked(p, from_active, marked);
 }
 
 }  // namespace sph
