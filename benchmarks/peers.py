@@ -193,7 +193,8 @@ def compare_scene(kind: str, scene: scenes.Scene, t_end: float, workdir: Path, p
 def run(quick: bool = False, python: str | None = None, keep: Path | None = None) -> dict:
     """Both Sod ICs on both codes; a skip record (with the reason) when PySPH is not there."""
     status = pysph_status(python)
-    result = {"pysph": status, "scenes": []}
+    # The results name the interpreter, not where it lives on this machine.
+    result = {"pysph": dict(status, python="PySPH venv's python" if status.get("python") else None), "scenes": []}
     if not status["available"]:
         print(f"peers: skipped PySPH: {status['reason']}", file=sys.stderr)
         return result

@@ -66,7 +66,7 @@ def scaling(parfile: Path, steps: int, rounds: int) -> dict:
                 print(f"round {r + 1}: {threads} thread(s) {times[threads][-1]:.1f} s", file=sys.stderr)
     best = {t: min(v) for t, v in times.items()}
     speedup = best[1] / best[2]
-    return {"parfile": str(parfile), "steps": steps, "rounds": rounds, "engine_seconds": times,
+    return {"parfile": f"{parfile.parent.name}/{parfile.name}", "steps": steps, "rounds": rounds, "engine_seconds": times,
             "speedup_2": speedup, "serial_fraction": max(0.0, min(1.0, 2.0 / speedup - 1.0)),
             "load_average": os.getloadavg()}
 
