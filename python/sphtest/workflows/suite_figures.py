@@ -13,6 +13,7 @@ states, printed beside the case's own numbers on the results page.
 """
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 from ..errors import UserError
@@ -78,7 +79,7 @@ def write_figure(figure: dict, rows: list[dict], path: Path) -> Path | None:
                 ax.plot(t, v, marker="o" if k == 0 else None, linestyle="-" if k == 0 else "--", color=f"C{c}",
                         label=f"{name}: {metric}")
     ax.set_xlabel("time (code units)")
-    ax.set_title(figure["title"])
+    ax.set_title(textwrap.fill(figure["title"], 64))  # a long title on two lines, not cut at the edge
     ax.legend(fontsize="small")
     fig.tight_layout()
     save_png(fig, path)
