@@ -163,7 +163,7 @@ def log_line(eng: Engine, seconds: float, rec: StepRecord | None = None) -> str:
     The sums are the engine's, of the step just taken (``rec``) or of the state now: a
     pass over the particles in numpy cost a 128^3 run 0.3 s a step.
     """
-    t = asdict(rec) if rec is not None else eng.raw.totals()
+    t = vars(rec) if rec is not None else eng.raw.totals()  # (the record's own fields, not a copy)
     kinetic = t["kinetic"]
     cols = [eng.time, 0.0, kinetic, kinetic, 0.0, 0.0, *t["angular_momentum"], *t["force"], t["virial"]]
     return " ".join(f"{x:.10e}" for x in cols) + f" {int(seconds)}"

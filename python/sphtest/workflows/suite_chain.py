@@ -375,9 +375,7 @@ def start_case(case: Case, case_dir, options: ChainOptions, watch=None, scorer=N
     seen = on_done or (lambda record: record)
 
     def ended(error: str = "") -> Future:
-        done = Future()
-        done.set_result(seen(chain.finish(error)))
-        return done
+        return _resolved(seen(chain.finish(error)))
 
     try:
         if case.kind == "glass":
@@ -399,8 +397,11 @@ def start_case(case: Case, case_dir, options: ChainOptions, watch=None, scorer=N
             pass
         return seen(chain.finish(error))
 
-    if scorer is None:
-        done = Future()
-        done.set_result(score_and_finish())
-        return done
-    return scorer.submit(score_and_finish)
+    return _resolved(score_and_finish()) if scorer is None else scorer.submit(score_and_finish)
+
+
+def _resolved(value) -> Future:
+    """A future that already holds ``value``."""
+    done = Future()
+    done.set_result(value)
+    return done
