@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <set>
+#include <thread>
 
 namespace sph {
 
@@ -223,11 +225,21 @@ int64_t BlockQueue::next() {
   const int64_t k = taken_.fetch_add(1, std::memory_order_relaxed);
   if (k >= nblocks_) return -1;
   // Slot k fills: every block not yet pushed waits on one that is running.
+  // A short spin, then the core given up: the block awaited may be running on a
+  // thread the system has taken off its core (another process's work, or this
+  // waiter itself sharing the core), and a waiter that spun on held that thread
+  // back (the 3D tube's force pass 4x slower on 2 threads beside another job).
   int64_t b;
-  while ((b = ready_[k].load(std::memory_order_acquire)) < 0) {
+  for (int waits = 0; (b = ready_[k].load(std::memory_order_acquire)) < 0; ++waits) {
+    if (waits < 200) {
 #if defined(__x86_64__)
-    __builtin_ia32_pause();
+      __builtin_ia32_pause();
 #endif
+    } else if (waits < 400) {
+      std::this_thread::yield();
+    } else {
+      std::this_thread::sleep_for(std::chrono::microseconds(20));
+    }
   }
   return b;
 }
