@@ -242,27 +242,36 @@ struct CellBatch {
     const double *gsx = G.sx.data(), *gsy = G.sy.data(), *gsz = G.sz.data();
     int64_t n = 0;
 #ifdef __AVX2__  // (AVX-512 machines too: no wider version is written)
-    // Four at a time, the hits moved to the front by a table permutation and
-    // stored whole (the output has room): the scalar loop's operations, its bits.
+    // The test four at a time into a hit mask of 64 entries, then the hits alone
+    // copied, their d and r^2 computed again by the scalar loop's operations (its
+    // bits): a quarter of the entries are hits, and storing every entry's lanes
+    // through a permutation cost more than the test.
     const __m256d X0 = _mm256_set1_pd(x0), Y0 = _mm256_set1_pd(y0), Z0 = _mm256_set1_pd(z0);
     const __m256d RR = _mm256_set1_pd(R2);
     const int64_t whole = m & ~int64_t(3);
-    for (int64_t e = 0; e < whole; e += 4) {
-      __m256d dx = _mm256_sub_pd(X0, _mm256_loadu_pd(gx + e));
-      __m256d dy = _mm256_sub_pd(Y0, _mm256_loadu_pd(gy + e));
-      __m256d dz = _mm256_sub_pd(Z0, _mm256_loadu_pd(gz + e));
-      if (SHIFTED) {
-        dx = _mm256_sub_pd(dx, _mm256_loadu_pd(gsx + e));
-        dy = _mm256_sub_pd(dy, _mm256_loadu_pd(gsy + e));
-        dz = _mm256_sub_pd(dz, _mm256_loadu_pd(gsz + e));
+    for (int64_t e0 = 0; e0 < whole; e0 += 64) {
+      const int64_t e1 = std::min(e0 + 64, whole);
+      uint64_t hits = 0;
+      for (int64_t e = e0; e < e1; e += 4) {
+        __m256d dx = _mm256_sub_pd(X0, _mm256_loadu_pd(gx + e));
+        __m256d dy = _mm256_sub_pd(Y0, _mm256_loadu_pd(gy + e));
+        __m256d dz = _mm256_sub_pd(Z0, _mm256_loadu_pd(gz + e));
+        if (SHIFTED) {
+          dx = _mm256_sub_pd(dx, _mm256_loadu_pd(gsx + e));
+          dy = _mm256_sub_pd(dy, _mm256_loadu_pd(gsy + e));
+          dz = _mm256_sub_pd(dz, _mm256_loadu_pd(gsz + e));
+        }
+        const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                                         _mm256_mul_pd(dz, dz));
+        hits |= (uint64_t)_mm256_movemask_pd(_mm256_cmp_pd(r2, RR, _CMP_LT_OQ)) << (e - e0);
       }
-      const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
-                                       _mm256_mul_pd(dz, dz));
-      const int hit = _mm256_movemask_pd(_mm256_cmp_pd(r2, RR, _CMP_LT_OQ));
-      const Compress4 hits(hit);
-      hits.store(out_dx + n, dx); hits.store(out_dy + n, dy); hits.store(out_dz + n, dz); hits.store(out_r2 + n, r2);
-      hits.store(out_j + n, _mm_loadu_si128((const __m128i*)(gj + e)));
-      n += __builtin_popcount((unsigned)hit);
+      for (; hits; hits &= hits - 1) {
+        const int64_t e = e0 + __builtin_ctzll(hits);
+        double dx = x0 - gx[e], dy = y0 - gy[e], dz = z0 - gz[e];
+        if (SHIFTED) { dx -= gsx[e]; dy -= gsy[e]; dz -= gsz[e]; }
+        out_j[n] = gj[e]; out_dx[n] = dx; out_dy[n] = dy; out_dz[n] = dz; out_r2[n] = dx * dx + dy * dy + dz * dz;
+        ++n;
+      }
     }
     const int64_t first = whole;
 #else
