@@ -300,7 +300,9 @@ def code_peers(path: Path = HERE / "results" / "code_peers.json") -> dict | None
 
 def swift_goal(table: dict | None) -> dict:
     """sphtest's CPU us/update on the 3D tube over the fastest SWIFT scheme's, from the peer table."""
-    rows = [r for r in (table or {}).get("rows", []) if r.get("scene") == "sod-3d" and r.get("cpu_us_per_update")]
+    # The 3D tube of `code_peers.py` (its scene "sod-3d-ci").
+    rows = [r for r in (table or {}).get("rows", [])
+            if str(r.get("scene", "")).startswith("sod-3d") and r.get("cpu_us_per_update")]
     ours = next((r for r in rows if r["code"] == "sphtest"), None)
     swift = sorted((r for r in rows if r["code"].startswith("swift")), key=lambda r: r["cpu_us_per_update"])
     goal = "3D Sod tube, sphtest's CPU us/update over SWIFT's (same IC, t = 0.6, 1 thread)"

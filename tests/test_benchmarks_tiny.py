@@ -140,9 +140,9 @@ def test_goals_compute_speedup_flatness_and_verdicts():
 
 def test_swift_and_memory_goals_from_the_peer_table_and_the_blast():
     table = {"meta": {"date": "2026-12-22"}, "rows": [
-        {"scene": "sod-3d", "code": "sphtest", "cpu_us_per_update": 2.6},
-        {"scene": "sod-3d", "code": "swift sphenix", "cpu_us_per_update": 7.6},
-        {"scene": "sod-3d", "code": "swift minimal", "cpu_us_per_update": 6.0},
+        {"scene": "sod-3d-ci", "code": "sphtest", "cpu_us_per_update": 2.6},
+        {"scene": "sod-3d-ci", "code": "swift sphenix", "cpu_us_per_update": 7.6},
+        {"scene": "sod-3d-ci", "code": "swift minimal", "cpu_us_per_update": 6.0},
         {"scene": "sod-1d", "code": "swift minimal", "cpu_us_per_update": 0.1}]}
     memory = {"engine_bytes_per_particle": 939.0, "peak_rss_bytes": 2.5 * 2**30, "steps": 2}
     *_, swift, blast = run_all.evaluate_goals([], None, memory=memory, code_table=table)
