@@ -9,8 +9,9 @@ t = 0.6, benchmarks/suites/sod-ci3d.toml). Each runs first on the built-in engin
 (the reference for the other codes' budgets), then with `sphtest suite --code X` on
 every binary found for X (`--code-path`, `SPHTEST_<CODE>`, the config file, PATH)
 that is built for the scene: two SWIFT builds (SPHENIX, Minimal) are two peers. One
-thread each. A code whose run the scene's cost does not allow is named with its
-estimate instead (PySPH's 3D tube: benchmarks/peers.py runs it to t = 0.05).
+thread each. A code whose run the scene's cost does not allow would be named in
+``LEFT_OUT`` with its estimate instead; with its first density evaluation converging
+(``h0`` set) PySPH runs the 3D tube to t = 0.6 in minutes.
 
 Per row: the code's own steps and particle updates (from its logs), its seconds per
 update (its own timers), the time to solution (the run's wall clock) and its CPU
@@ -39,16 +40,20 @@ import engine_throughput as et  # noqa: E402  (cpu_model)
 RESULTS = HERE / "results"
 SCENES = {  # name: (suite, case, the codes that run it)
     "sod-1d": ("smoke", "sod-1d", ("swift", "pysph")),
-    "sod-3d-ci": (str(HERE / "suites" / "sod-ci3d.toml"), "sod-3d-ci", ("swift", "pkdgrav3")),
+    "sod-3d-ci": (str(HERE / "suites" / "sod-ci3d.toml"), "sod-3d-ci", ("swift", "pkdgrav3", "pysph")),
 }
-LEFT_OUT = {("sod-3d-ci", "pysph"): "PySPH takes about 1.25 ms per update on this tube (benchmarks/results/peers.md): "
-                                    "some 60 min to t = 0.6; peers.py runs it to t = 0.05"}
+# (scene, code): why the code does not run the scene (named in the table instead).
+LEFT_OUT: dict = {}
 METRICS = ("L1_rho", "L1_P", "L1_v", "shock_pos_err", "contact_pos_err", "plateau_P_err")
 
 
 def sphtest(*argv, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "sphtest.cli", *map(str, argv)], cwd=cwd, capture_output=True,
+    proc = subprocess.run([sys.executable, "-m", "sphtest.cli", *map(str, argv)], cwd=cwd, capture_output=True,
                           text=True)
+    if proc.returncode != 0:  # a failed bound is exit 1 with its table written; anything else is said
+        last = (proc.stderr.strip().splitlines() or ["(no message)"])[-1]
+        print(f"  exit {proc.returncode}: {last}", flush=True)
+    return proc
 
 
 def peers_of(code: str, code_paths: list[str]) -> list[tuple]:
