@@ -65,18 +65,17 @@ static void for_each_array(Particles& p, F&& f) {
 template <typename A>
 static size_t entries(const A& a) { return (size_t)a.size(); }  // Eigen arrays and vectors alike
 
-// new[i] = old[perm[i]] for one array (rows of width w = size / n), through a scratch
-// buffer kept between calls (a fresh one per array and step is fresh pages the
-// kernel faults in and zeroes: ~200 MB a step at 128^3), copied back into the same
-// buffer: numpy views of these arrays stay valid.
+// new[i] = old[perm[i]] for one array (rows of width w = size / n), through the
+// scratch buffer b, copied back into the same buffer: numpy views of these arrays
+// stay valid. The scratch is lent, not allocated: a fresh buffer per array and
+// step is fresh pages the kernel faults in and zeroes (~200 MB a step at 128^3),
+// and one kept for the permutes alone was 24 bytes a particle more.
 template <typename A>
-static void permute_array(A& a, const std::vector<int64_t>& perm) {
+static void permute_array(A& a, const std::vector<int64_t>& perm, void* scratch) {
   using T = std::remove_reference_t<decltype(*a.data())>;
-  static thread_local std::vector<T> scratch;  // engines may step in parallel Python threads
   const int64_t n = (int64_t)perm.size(), w = n ? (int64_t)entries(a) / n : 1;
-  scratch.resize(n * w);
   T* d = a.data();
-  T* b = scratch.data();
+  T* b = static_cast<T*>(scratch);
 #pragma omp parallel if (n > PARALLEL_MIN)
   {
 #pragma omp for schedule(static)
@@ -87,8 +86,13 @@ static void permute_array(A& a, const std::vector<int64_t>& perm) {
   }
 }
 
-void Particles::permute(const std::vector<int64_t>& perm) {
-  for_each_array(*this, [&](auto& a) { permute_array(a, perm); });
+void Particles::permute(const std::vector<int64_t>& perm, void* scratch, size_t scratch_bytes) {
+  std::vector<double> own;  // (a constructor's first sort: no force records yet)
+  if (scratch_bytes < perm.size() * PERMUTE_SCRATCH_BYTES) {
+    own.resize(perm.size() * PERMUTE_SCRATCH_BYTES / sizeof(double));
+    scratch = own.data();
+  }
+  for_each_array(*this, [&](auto& a) { permute_array(a, perm, scratch); });
   list_flags();  // the flags moved with their particles; the index lists follow them
 }
 

@@ -38,8 +38,11 @@ struct Particles {
   // active_list (and the count) from the active flags.
   void list_active();
   void resize(int64_t n);
-  // Reorder every array by perm (new[i] = old[perm[i]]).
-  void permute(const std::vector<int64_t>& perm);
+  // Reorder every array by perm (new[i] = old[perm[i]]) through scratch_bytes of
+  // memory the caller lends (dead during the permute); a buffer of its own for
+  // this call if that is less than PERMUTE_SCRATCH_BYTES a particle.
+  void permute(const std::vector<int64_t>& perm, void* scratch, size_t scratch_bytes);
+  static constexpr size_t PERMUTE_SCRATCH_BYTES = 3 * sizeof(double);  // the widest row (pos, vel, ...)
   // active_list and density_list from the flags.
   void list_flags();
 };

@@ -197,7 +197,11 @@ void Simulation::sort_by_cell() {
   // The order is part of the checkpointed state, so a restart continues it.
   if (cells_.order_breaks() * 64 <= p_.size()) return;
   std::vector<int64_t> perm = cells_.order();
-  p_.permute(perm);
+  // The force records are dead between force passes (each pass writes every
+  // record it reads, and a permute would leave them in the old order anyway):
+  // their buffer is the permute's scratch.
+  std::vector<ForceRecord>& lent = force_scratch_.records;
+  p_.permute(perm, lent.data(), lent.size() * sizeof(ForceRecord));
   if (next_rung_ready_) {
     const IntArray r = next_rung_;
     for (int64_t i = 0; i < (int64_t)perm.size(); ++i) next_rung_[i] = r[perm[i]];
