@@ -104,19 +104,19 @@ void Particles::list_flags() {
 // The arrays SavedState keeps, each beside its particle array.
 constexpr auto SAVED_ARRAYS = std::make_tuple(
     std::make_pair(&SavedState::pos, &Particles::pos), std::make_pair(&SavedState::vel, &Particles::vel),
-    std::make_pair(&SavedState::acc, &Particles::acc), std::make_pair(&SavedState::mass, &Particles::mass),
+    std::make_pair(&SavedState::acc, &Particles::acc),
     std::make_pair(&SavedState::thermal, &Particles::thermal), std::make_pair(&SavedState::dthermal, &Particles::dthermal),
     std::make_pair(&SavedState::rho, &Particles::rho), std::make_pair(&SavedState::fball, &Particles::fball),
     std::make_pair(&SavedState::omega, &Particles::omega), std::make_pair(&SavedState::divv, &Particles::divv),
     std::make_pair(&SavedState::curlv, &Particles::curlv),
     std::make_pair(&SavedState::dt_courant, &Particles::dt_courant),
     std::make_pair(&SavedState::dt_accel, &Particles::dt_accel), std::make_pair(&SavedState::rung, &Particles::rung),
-    std::make_pair(&SavedState::iorder, &Particles::iorder), std::make_pair(&SavedState::active, &Particles::active),
+    std::make_pair(&SavedState::active, &Particles::active),
     std::make_pair(&SavedState::needs_density, &Particles::needs_density),
     std::make_pair(&SavedState::too_large, &Particles::too_large));
 
 #if defined(__x86_64__) && defined(__GLIBCXX__)
-static_assert(sizeof(SavedState) == 312,
+static_assert(sizeof(SavedState) == 280,
               "SavedState gained or lost a member: list it in SAVED_ARRAYS, then update this size");
 #endif
 

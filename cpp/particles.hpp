@@ -47,23 +47,24 @@ struct Particles {
   void list_flags();
 };
 
-// What a base step returns to on a fault or a stop: the arrays the step reads
-// before it writes them. The rest are functions of these at the step's
-// synchronised start (vpred = vel, thermal_pred = thermal; rho^(gamma-1), u, P, c and
-// the Balsara factor from rho and thermal), derived again by the caller, as a
-// checkpoint's restore derives them: 175 bytes a particle, where a whole copy
-// of the particles was 255.
+// What a base step returns to on a fault or a stop: the arrays the step writes
+// and reads back. The rest are functions of these at the step's synchronised
+// start (vpred = vel, thermal_pred = thermal; rho^(gamma-1), u, P, c and the
+// Balsara factor from rho and thermal), derived again by the caller, as a
+// checkpoint's restore derives them; mass and iorder are not written within a
+// step (only a sort between steps moves them), so they are not copied either:
+// 151 bytes a particle, where a whole copy of the particles was 247.
 struct SavedState {
   Vec3Array pos, vel, acc;
-  ScalarArray mass, thermal, dthermal, rho, fball, omega, divv, curlv, dt_courant, dt_accel;
+  ScalarArray thermal, dthermal, rho, fball, omega, divv, curlv, dt_courant, dt_accel;
   IntArray rung;
-  IndexArray iorder;
   std::vector<uint8_t> active, needs_density, too_large;
 
-  int64_t size() const { return mass.size(); }
+  int64_t size() const { return rho.size(); }
   // Copied by all threads (every base step saves).
   void save(const Particles& p);
   // Back into p's own buffers (the same size: numpy views stay valid), its lists from the flags.
+  // p's mass and iorder must be the saved start's: no sort since the save.
   void restore(Particles& p) const;
 };
 

@@ -8,6 +8,7 @@ from hypothesis import given, settings, strategies as st
 
 from sphtest import _engine
 from sphtest.engine import Engine, EngineConfig, StepInterrupted
+from sphtest.engine.runner import CHECKPOINT_ARRAYS
 from sphtest.errors import EngineFault, UserError
 
 from random_gas import uniform_positions
@@ -316,24 +317,30 @@ def tube_engine(**config):
     return Engine(x[:, None], None, np.full(nl + nr, 1.0 / (nl + nr)), u, cfg)
 
 
-STATE = ("pos", "vel", "u", "rho", "fball", "acc")
+def state(eng) -> dict:
+    """Every array the engine exposes (a checkpoint's), in its own order, as bytes: a
+    step undone must leave each as the step found it, bit for bit."""
+    return {name: np.asarray(getattr(eng.raw, name)).tobytes() for name in CHECKPOINT_ARRAYS}
+
+
+def assert_same_state(a: dict, b: dict) -> None:
+    for name in CHECKPOINT_ARRAYS:
+        assert a[name] == b[name], name
 
 
 def test_a_step_stopped_between_substeps_is_undone_and_then_runs_as_if_never_stopped():
     a, b = tube_engine(), tube_engine()
     for eng in (a, b):
         eng.step(0.01)
-    before = {name: a.get(name) for name in STATE}
+    before = state(a)
     polls = []
     with pytest.raises(StepInterrupted, match="step 2 interrupted after 1 substeps"):
         a.step(0.01, stop=lambda: polls.append(1) or len(polls) >= 3)
     assert len(polls) == 3 and a.raw.steps_done == 1 and a.time == b.time
-    for name in STATE:
-        assert np.array_equal(a.get(name), before[name]), name
+    assert_same_state(state(a), before)
     assert b.step(0.01).substeps > 1
     a.step(0.01)
-    for name in STATE:
-        assert np.array_equal(a.get(name), b.get(name)), name
+    assert_same_state(state(a), state(b))
 
 
 def test_the_first_step_stopped_and_run_again_is_the_step_never_stopped():
@@ -346,14 +353,13 @@ def test_the_first_step_stopped_and_run_again_is_the_step_never_stopped():
     assert a.raw.steps_done == 0 and a.time == b.time
     a.step(0.01)
     b.step(0.01)
-    for name in STATE:
-        assert np.array_equal(a.get(name), b.get(name)), name
+    assert_same_state(state(a), state(b))
 
 
 def test_ctrl_c_inside_a_step_raises_keyboard_interrupt_with_the_step_undone():
     eng = tube_engine()
     eng.step(0.01)
-    before = eng.get("pos")
+    before = state(eng)
 
     def press_ctrl_c():
         signal.raise_signal(signal.SIGINT)  # Python's default handler: KeyboardInterrupt
@@ -361,7 +367,20 @@ def test_ctrl_c_inside_a_step_raises_keyboard_interrupt_with_the_step_undone():
 
     with pytest.raises(KeyboardInterrupt):
         eng.step(0.01, stop=press_ctrl_c)
-    assert eng.raw.steps_done == 1 and np.array_equal(eng.get("pos"), before)
+    assert eng.raw.steps_done == 1
+    assert_same_state(state(eng), before)
+
+
+def test_a_fault_between_steps_leaves_the_state_where_the_last_step_ended():
+    """A step's saved start is that step's only: a density pass between steps that
+    faults does not take the run back to the start of the step before."""
+    eng = tube_engine()
+    eng.step(0.01)
+    t, pos = eng.time, eng.get("pos")
+    eng.raw.mass[0] = np.nan
+    with pytest.raises(EngineFault, match="density nan is not positive"):
+        eng.compute_density()
+    assert eng.raw.steps_done == 1 and eng.time == t and np.array_equal(eng.get("pos"), pos)
 
 
 def test_a_base_step_beyond_the_substep_bound_is_a_fault_with_its_reason():

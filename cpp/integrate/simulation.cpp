@@ -271,6 +271,7 @@ void Simulation::restore_saved() {
     nb_.gather_valid = false;  // lists are not saved: the restored positions need new ones
     rebuild_cells();
   }
+  saved_valid_ = false;  // the state is the saved one now; the step that runs from it saves it again
 }
 
 void Simulation::density_pass(const char* when, bool cells_current) {
@@ -707,6 +708,9 @@ StepStats Simulation::end_step(BaseStep& b) {
   st.density_interactions = density_interactions - b.density0;
   st.force_interactions = force_interactions - b.force0;
   st.particle_updates = particle_updates - b.updates0;
+  // The saved start is this step's only: between steps (where a sort moves mass
+  // and iorder, which it does not keep) a fault leaves the state as it is.
+  saved_valid_ = false;
   // The next step's rungs while this step's closing lists are current (the sort
   // below does not renumber them), kept aside: rung stays what this step used.
   if (nb_.gather_valid) {

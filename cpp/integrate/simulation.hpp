@@ -126,7 +126,7 @@ class Simulation {
   IdealGas eos_;
   Particles p_;
   SavedState saved_;  // the state at the start of the base step (guards restore it)
-  bool saved_valid_ = false;  // saved_ is the current step's start
+  bool saved_valid_ = false;  // saved_ is the start of the step running now
   NeighbourLists nb_;
   ForceScratch force_scratch_;
   CellList cells_;
