@@ -71,7 +71,7 @@ static size_t entries(const A& a) { return (size_t)a.size(); }  // Eigen arrays 
 // step is fresh pages the kernel faults in and zeroes (~200 MB a step at 128^3),
 // and one kept for the permutes alone was 24 bytes a particle more.
 template <typename A>
-static void permute_array(A& a, const std::vector<int64_t>& perm, void* scratch) {
+static void permute_array(A& a, const Permutation& perm, void* scratch) {
   using T = std::remove_reference_t<decltype(*a.data())>;
   const int64_t n = (int64_t)perm.size(), w = n ? (int64_t)entries(a) / n : 1;
   T* d = a.data();
@@ -86,7 +86,7 @@ static void permute_array(A& a, const std::vector<int64_t>& perm, void* scratch)
   }
 }
 
-void Particles::permute(const std::vector<int64_t>& perm, void* scratch, size_t scratch_bytes) {
+void Particles::permute(const Permutation& perm, void* scratch, size_t scratch_bytes) {
   std::vector<double> own;  // (a constructor's first sort: no force records yet)
   if (scratch_bytes < perm.size() * PERMUTE_SCRATCH_BYTES) {
     own.resize(perm.size() * PERMUTE_SCRATCH_BYTES / sizeof(double));

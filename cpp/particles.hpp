@@ -13,6 +13,8 @@ using Vec3Array = Eigen::Array<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
 using ScalarArray = Eigen::ArrayXd;
 using IntArray = Eigen::Array<int32_t, Eigen::Dynamic, 1>;
 using IndexArray = Eigen::Array<int64_t, Eigen::Dynamic, 1>;
+// A reordering of the particles, new[i] = old[perm[i]] (n < 2^32).
+using Permutation = std::vector<uint32_t>;
 
 struct Particles {
   Vec3Array pos, vel, acc;
@@ -41,7 +43,7 @@ struct Particles {
   // Reorder every array by perm (new[i] = old[perm[i]]) through scratch_bytes of
   // memory the caller lends (dead during the permute); a buffer of its own for
   // this call if that is less than PERMUTE_SCRATCH_BYTES a particle.
-  void permute(const std::vector<int64_t>& perm, void* scratch, size_t scratch_bytes);
+  void permute(const Permutation& perm, void* scratch, size_t scratch_bytes);
   static constexpr size_t PERMUTE_SCRATCH_BYTES = 3 * sizeof(double);  // the widest row (pos, vel, ...)
   // active_list and density_list from the flags.
   void list_flags();

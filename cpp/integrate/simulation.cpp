@@ -196,7 +196,7 @@ void Simulation::sort_by_cell() {
   // array, while a few strays cost little locality.
   // The order is part of the checkpointed state, so a restart continues it.
   if (cells_.order_breaks() * 64 <= p_.size()) return;
-  std::vector<int64_t> perm = cells_.order();
+  Permutation perm = cells_.order();
   // The force records are dead between force passes (each pass writes every
   // record it reads, and a permute would leave them in the old order anyway):
   // their buffer is the permute's scratch.

@@ -139,7 +139,7 @@ class Simulation {
   IntArray next_rung_;
   double next_rung_delta_ = 0;
   bool next_rung_ready_ = false;
-  std::vector<int64_t> list_perm_;  // the last sort's permutation, not yet applied to nb_
+  Permutation list_perm_;  // the last sort's permutation, not yet applied to nb_
   double time_ = 0, saved_time_ = 0;
   int64_t steps_ = 0;
   bool forces_ready_ = false, density_ready_ = false;

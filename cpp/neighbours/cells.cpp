@@ -73,7 +73,7 @@ void CellList::build(const Vec3Array& pos, int dim_, const double* box_, double 
   for (int64_t i = 0; i < n; ++i) {
     int c[3], sb;
     coords_of(&pos(i, 0), c, &sb);
-    cell_of[i] = cell_index(c[0], c[1], c[2]);
+    cell_of[i] = (uint32_t)cell_index(c[0], c[1], c[2]);
     slab[i] = (uint8_t)sb;
   }
   const int64_t nsub = nc * XBINS;
@@ -94,16 +94,16 @@ void CellList::build(const Vec3Array& pos, int dim_, const double* box_, double 
     std::vector<int64_t>& mine = at_of[t];
     mine.assign(nsub, 0);
     const int64_t lo = n * t / nt, hi = n * (t + 1) / nt;
-    for (int64_t i = lo; i < hi; ++i) ++mine[cell_of[i] * XBINS + slab[i]];
+    for (int64_t i = lo; i < hi; ++i) ++mine[(int64_t)cell_of[i] * XBINS + slab[i]];
     bin_offsets(at_of, part, nsub, sub_start.data());
-    for (int64_t i = lo; i < hi; ++i) index[mine[cell_of[i] * XBINS + slab[i]]++] = i;
+    for (int64_t i = lo; i < hi; ++i) index[mine[(int64_t)cell_of[i] * XBINS + slab[i]]++] = (uint32_t)i;
   }
   start.resize(nc + 1);
   for (int64_t c = 0; c <= nc; ++c) start[c] = sub_start[c * XBINS];
 }
 
-std::vector<int64_t> CellList::order() const {
-  std::vector<int64_t> perm;
+Permutation CellList::order() const {
+  Permutation perm;
   perm.reserve(index.size());
   for (int64_t c : morton) perm.insert(perm.end(), index.begin() + start[c], index.begin() + start[c + 1]);
   return perm;
@@ -124,8 +124,8 @@ void CellList::renumber_sorted() {
   int64_t slot = 0;
   for (int64_t c : morton)
     for (int64_t s = start[c]; s < start[c + 1]; ++s) {
-      index[s] = slot;
-      cell_of[slot] = c;
+      index[s] = (uint32_t)slot;
+      cell_of[slot] = (uint32_t)c;
       ++slot;
     }
 }

@@ -22,13 +22,13 @@ struct CellList {
   int ncell[3] = {1, 1, 1};
   double width[3] = {1, 1, 1};
   std::vector<int64_t> start;  // first slot of each cell in `index` (size ncells + 1)
-  std::vector<int64_t> index;  // particle indices grouped by cell
+  std::vector<uint32_t> index;  // particle indices grouped by cell (n < 2^32)
   // Within a cell the particles are grouped into XBINS slabs along x by their x
   // at the build: sub_start[c * XBINS + b] is the first slot of slab b of cell c
   // (size ncells * XBINS + 1), so a search skips the slabs out of its x reach.
   static constexpr int XBINS = 4;
   std::vector<int64_t> sub_start;
-  std::vector<int64_t> cell_of;
+  std::vector<uint32_t> cell_of;  // (ncells <= 2^30: grid)
   std::vector<double> hmax;   // largest fBall in each cell
   std::vector<double> reach;  // largest fBall of any cell whose supports can touch this cell
   // Particles move after the build while the list is kept (a substep with few
@@ -51,7 +51,7 @@ struct CellList {
   std::vector<int64_t> morton;
   int morton_shape[3] = {0, 0, 0};  // the grid morton was made for
   // The particles in Morton order of their cells (a permutation for Particles::permute).
-  std::vector<int64_t> order() const;
+  Permutation order() const;
   // Where index order breaks the Morton order of cells: consecutive particles
   // whose cells come in the wrong order (0 right after a sort).
   int64_t order_breaks() const;

@@ -13,7 +13,7 @@ void NeighbourLists::resize(int64_t n) {
   gather_valid = false;
   scatter.clear();
   scatter_start.assign(1, 0);
-  scatter_slot.assign(n, 0);
+  scatter_slot.clear();
 }
 
 void NeighbourLists::start_lists(int threads) {
@@ -23,7 +23,7 @@ void NeighbourLists::start_lists(int threads) {
   for (auto& u : unmarked) u.clear();
 }
 
-void NeighbourLists::permute(const std::vector<int64_t>& perm) {
+void NeighbourLists::permute(const Permutation& perm) {
   std::vector<uint32_t> new_index(perm.size());
   for (size_t k = 0; k < perm.size(); ++k) new_index[perm[k]] = (uint32_t)k;
   // The lists stay where they are in the arenas: their entries are renumbered,

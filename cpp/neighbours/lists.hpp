@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "parallel.hpp"
+#include "particles.hpp"
 
 namespace sph {
 
@@ -44,14 +45,14 @@ struct NeighbourLists {
   void start_lists(int threads);
   // scatter of the k-th active particle: scatter[scatter_start[k] .. scatter_start[k + 1]);
   // built by the force pass that sums each particle's own pairs, not by the symmetric one;
-  // scatter_slot[i] = k for active i (other entries are stale).
+  // scatter_slot[i] = k for active i (other entries are stale; k < n < 2^32).
   std::vector<int64_t> scatter_start;
-  std::vector<int64_t> scatter_slot;
+  std::vector<uint32_t> scatter_slot;
   std::vector<uint32_t> scatter;
 
   void resize(int64_t n);
   // Follow Particles::permute: lists move with their particles and are renumbered; scatter is cleared.
-  void permute(const std::vector<int64_t>& perm);
+  void permute(const Permutation& perm);
 };
 
 }  // namespace sph

@@ -88,6 +88,7 @@ void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, Sc
   auto& found = scratch.found;
   auto& offset = scratch.offset;
   nb.scatter_start.resize(nactive + 1);
+  nb.scatter_slot.resize(p.size());  // (here, not with the lists: a run whose passes are all symmetric never needs it)
   // Each thread scans a fixed, increasing range of j, so its pairs are sorted by j;
   // a stable counting sort by the slot of i (bin_offsets) then gives lists sorted
   // by (i, j) whatever the number of threads. Every stage runs in parallel.
@@ -101,7 +102,7 @@ void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, Sc
       scratch.part.assign(nt + 1, 0);
     }
 #pragma omp for schedule(static)
-    for (int64_t k = 0; k < nactive; ++k) nb.scatter_slot[p.active_list[k]] = k;
+    for (int64_t k = 0; k < nactive; ++k) nb.scatter_slot[p.active_list[k]] = (uint32_t)k;
     std::vector<std::pair<uint32_t, uint32_t>>& mine = found[t];
     const int64_t lo = nlist * t / nt, hi = nlist * (t + 1) / nt;
     size_t m = 0;
@@ -116,7 +117,7 @@ void build_scatter(const Particles& p, NeighbourLists& nb, const Config& cfg, Sc
     std::vector<int64_t>& count = offset[t];
     count.assign(nactive, 0);
     for (auto& e : mine) {
-      e.first = (uint32_t)nb.scatter_slot[e.first];
+      e.first = nb.scatter_slot[e.first];
       ++count[e.first];
     }
     bin_offsets(offset, scratch.part, nactive, nb.scatter_start.data());
