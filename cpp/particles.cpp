@@ -20,7 +20,7 @@ void Particles::resize(int64_t n) {
   rung.setZero(n);
   iorder.resize(n);
   for (int64_t i = 0; i < n; ++i) iorder[i] = i;
-  active.assign(n, 1); needs_density.assign(n, 1); too_large.assign(n, 0);
+  active.assign(n, 1); needs_density.assign(n, 1);
   set_all_active();
   set_all_need_density();
 }
@@ -51,10 +51,10 @@ constexpr auto PARTICLE_ARRAYS = std::make_tuple(
     &Particles::thermal_pred, &Particles::dthermal, &Particles::u, &Particles::rho, &Particles::fball, &Particles::omega,
     &Particles::pressure, &Particles::sound, &Particles::divv, &Particles::curlv, &Particles::balsara,
     &Particles::rho_gm1, &Particles::dt_courant, &Particles::dt_accel, &Particles::rung, &Particles::iorder,
-    &Particles::active, &Particles::needs_density, &Particles::too_large);
+    &Particles::active, &Particles::needs_density);
 
 #if defined(__x86_64__) && defined(__GLIBCXX__)
-static_assert(sizeof(Particles) == 472,
+static_assert(sizeof(Particles) == 448,
               "Particles gained or lost a member: list it in PARTICLE_ARRAYS and resize, then update this size");
 #endif
 
@@ -112,11 +112,10 @@ constexpr auto SAVED_ARRAYS = std::make_tuple(
     std::make_pair(&SavedState::dt_courant, &Particles::dt_courant),
     std::make_pair(&SavedState::dt_accel, &Particles::dt_accel), std::make_pair(&SavedState::rung, &Particles::rung),
     std::make_pair(&SavedState::active, &Particles::active),
-    std::make_pair(&SavedState::needs_density, &Particles::needs_density),
-    std::make_pair(&SavedState::too_large, &Particles::too_large));
+    std::make_pair(&SavedState::needs_density, &Particles::needs_density));
 
 #if defined(__x86_64__) && defined(__GLIBCXX__)
-static_assert(sizeof(SavedState) == 280,
+static_assert(sizeof(SavedState) == 256,
               "SavedState gained or lost a member: list it in SAVED_ARRAYS, then update this size");
 #endif
 

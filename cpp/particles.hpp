@@ -29,7 +29,7 @@ struct Particles {
   ScalarArray dt_courant, dt_accel;
   IntArray rung;
   IndexArray iorder;         // index of each particle in the input
-  std::vector<uint8_t> active, needs_density, too_large;
+  std::vector<uint8_t> active, needs_density;
   // The indices whose active / needs_density flag is set, increasing: a substep
   // with few active particles walks these, not every particle.
   std::vector<uint32_t> active_list, density_list;
@@ -55,12 +55,12 @@ struct Particles {
 // Balsara factor from rho and thermal), derived again by the caller, as a
 // checkpoint's restore derives them; mass and iorder are not written within a
 // step (only a sort between steps moves them), so they are not copied either:
-// 151 bytes a particle, where a whole copy of the particles was 247.
+// 150 bytes a particle, where a whole copy of the particles was 246.
 struct SavedState {
   Vec3Array pos, vel, acc;
   ScalarArray thermal, dthermal, rho, fball, omega, divv, curlv, dt_courant, dt_accel;
   IntArray rung;
-  std::vector<uint8_t> active, needs_density, too_large;
+  std::vector<uint8_t> active, needs_density;
 
   int64_t size() const { return rho.size(); }
   // Copied by all threads (every base step saves).

@@ -227,7 +227,6 @@ struct Solver {
     }
     if (!converged) kernel_sums<KT>(H, s, sw, sdq, count);  // the kernel values at the final H
     p.fball[i] = H;
-    p.too_large[i] = too_large;
     // Density, grad-h term, velocity divergence and curl from the kept kernel values.
     const double iH = 1.0 / H;
     const double* vi = &p.vpred(i, 0);

@@ -50,7 +50,7 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
   const int64_t nactive = (int64_t)p.active_list.size();
   const PairSettings s(cfg);
   const ForceRecord* rec = scratch.records.data();
-  int* max_nb_rung = scratch.max_nb_rung.data();
+  int8_t* max_nb_rung = scratch.max_nb_rung.data();
   int64_t interactions = 0, updates = 0;
   const bool simd = cfg.simd;
   const PairSumsFn pair_sums = pair_sums_for<KT, false>(s);
@@ -104,7 +104,7 @@ ForceResult force_loop(Particles& p, const NeighbourLists& nb, const Config& cfg
       for (int64_t k = s0; k < s1; ++k) pair(nb.scatter[k]);
     }
     store_force(p, cfg, eos, i, a.H, ax, ay, az, du, max_signal);
-    max_nb_rung[i] = nb_rung;
+    max_nb_rung[i] = (int8_t)nb_rung;
     interactions += count;
     ++updates;
   }
@@ -201,7 +201,7 @@ ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const C
     for (int64_t i = 0; i < n; ++i) {
       const PairTotals& t = totals[i];
       store_force(p, cfg, eos, i, rec[i].H, t.a[0], t.a[1], t.a[2], t.du, t.signal);
-      scratch.max_nb_rung[i] = t.rung;
+      scratch.max_nb_rung[i] = (int8_t)t.rung;
     }
   }
   return {interactions, n, (int64_t)scratch.tail.size(), fb.colours};

@@ -9,6 +9,7 @@
 
 #include "config.hpp"
 #include "hydro/eos.hpp"
+#include "hydro/timestep.hpp"
 #include "hydro/kernels.hpp"
 #include "neighbours/cells.hpp"
 #include "neighbours/force_blocks.hpp"
@@ -28,9 +29,10 @@ struct ForceResult {
 
 // Buffers a force pass reuses: records of the particles it reads, and the
 // largest neighbour rung of each active particle (for the limiter).
+static_assert(TICK_BITS < 128, "a rung (at most TICK_BITS) fits max_nb_rung's bytes");
 struct ForceScratch {
   std::vector<ForceRecord> records;
-  std::vector<int> max_nb_rung;
+  std::vector<int8_t> max_nb_rung;
   ScatterScratch scatter;
   // The symmetric pass (every particle active): its blocks, the particles whose
   // supports are too large for them (handled after, on one thread, in index
