@@ -8,6 +8,7 @@ import textwrap
 
 import pytest
 
+from sphtest import codes
 from sphtest.workflows import suite_codes
 
 from code_helpers import SWIFT_1D, fake_code, lattice_sod
@@ -101,6 +102,28 @@ def test_budget_from_the_builtin_run_of_the_same_case(tmp_path):
     assert suite_codes.budget(Options, "sod-1d") is None
     Options.budget = 42.0
     assert suite_codes.budget(Options, "sod-3d") == 42.0
+
+
+def test_stability_budget_from_the_builtin_runs_longest_variant(tmp_path):
+    """The built-in stability suite writes stability.json, not summary.json: a case's budget on
+    another code comes from its longest variant that ran."""
+    (tmp_path / "stability").mkdir()
+    (tmp_path / "stability" / "stability.json").write_text(json.dumps([
+        {"case": "sod-cube", "variant": "periodic", "observed": "passes", "seconds": 4.0},
+        {"case": "sod-cube", "variant": "walls", "observed": "fails", "seconds": 30.0},
+        {"case": "pairing", "variant": "cubic", "observed": "not applicable", "seconds": 99.0},
+        {"case": "square", "variant": "a", "observed": "hang", "seconds": 7.0,
+         "code": {"name": "swift"}}]))
+    ref = suite_codes.reference_seconds(tmp_path / "stability")
+    assert ref == {"sod-cube": 30.0}
+
+    class Options:
+        code, budget, reference = "swift", None, ref
+    slowdown = codes.get("swift").DRIVER.slowdown
+    assert suite_codes.budget(Options, "sod-cube") == 30.0 * slowdown * suite_codes.BUDGET_MARGIN
+    assert suite_codes.reference_seconds(tmp_path / "nothing") == {}
+    (tmp_path / "stability" / "stability.json").write_text("{not json")
+    assert suite_codes.reference_seconds(tmp_path / "stability") == {}
 
 
 def test_another_codes_run_shows_its_code_and_budget_not_step_records(tmp_path):

@@ -157,6 +157,6 @@ def _reference_seconds(reference: Path | None, out_dir: Path, suite_name: str) -
 
     reference_seconds = suite_codes.reference_seconds(reference or out_dir.parent / suite_name)
     if reference and not reference_seconds:
-        raise UserError(f"--reference {reference}: no summary.json of a built-in engine's run; expected the "
-                        f"results folder of `sphtest suite {suite_name}`")
+        raise UserError(f"--reference {reference}: no summary.json (or stability.json) of a built-in engine's "
+                        f"run; expected the results folder of `sphtest suite {suite_name}`")
     return reference_seconds

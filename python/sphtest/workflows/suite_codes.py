@@ -36,16 +36,35 @@ def not_applicable(record: dict, reason: str) -> None:
 
 
 def reference_seconds(folder) -> dict:
-    """``{case: run wall seconds}`` of a built-in engine's results folder (its summary.json)."""
+    """``{case: run wall seconds}`` of a built-in engine's results folder: its summary.json, or a
+    stability suite's stability.json (a case's longest variant)."""
+    folder = Path(folder)
     try:
-        summary = json.loads((Path(folder) / "summary.json").read_text())
+        summary = json.loads((folder / "summary.json").read_text())
     except (OSError, ValueError):
-        return {}
+        return _stability_seconds(folder)
     out = {}
     for rec in summary.get("cases", []):
         seconds = (rec.get("cost") or {}).get("wall_seconds")
-        if (rec.get("code") or {}).get("name", "sphtest") in ("sphtest", "builtin") and isinstance(seconds, (int, float)):
+        if _builtin(rec) and isinstance(seconds, (int, float)):
             out[rec["case"]] = float(seconds)
+    return out
+
+
+def _builtin(rec: dict) -> bool:
+    return (rec.get("code") or {}).get("name", "sphtest") in ("sphtest", "builtin")
+
+
+def _stability_seconds(folder: Path) -> dict:
+    try:
+        records = json.loads((folder / "stability.json").read_text())
+    except (OSError, ValueError):
+        return {}
+    out = {}
+    for rec in records if isinstance(records, list) else []:
+        seconds = rec.get("seconds") if isinstance(rec, dict) else None
+        if _builtin(rec) and rec.get("observed") != NOT_APPLICABLE and isinstance(seconds, (int, float)):
+            out[rec["case"]] = max(out.get(rec["case"], 0.0), float(seconds))
     return out
 
 
