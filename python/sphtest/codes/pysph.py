@@ -51,7 +51,7 @@ class PySPH(base.Driver):
     title = "PySPH"
     needs = "a Python with PySPH (python -m venv VENV && VENV/bin/pip install pysph; docs/codes/pysph.md)"
     executables = ("pysph",)
-    slowdown = 300.0
+    slowdown = 100.0  # 84x sphtest's time to the 3D tube's solution (benchmarks/results/code_peers.md)
 
     def expand(self, entry: str) -> list[str]:
         """A venv folder stands for its Python; a ``pysph`` console script (alone or in a folder) for its interpreter."""
