@@ -24,9 +24,8 @@ struct LanePairSums {
   static T max(const T* v) { return max8(v); }
 };
 
-// A particle's totals over its pairs as a symmetric pass adds them up, in one
-// cache line: each pair touches its other particle's line once.
-struct alignas(64) PairTotals {
+// A particle's totals over its pairs as a symmetric pass adds them up.
+struct PairTotals {
   double a[3], du;  // acceleration, du/dt
   double signal;    // the largest pair signal (Courant)
   int32_t rung;     // the largest neighbour rung (limiter)
