@@ -77,6 +77,27 @@ def test_mapping_of_a_3d_tube(tube3d):
     assert units["UnitLength_in_cgs"] == pytest.approx(0.02 * 3.085678e21)
 
 
+@pytest.mark.parametrize("conductivity", [0.0, 1.0])
+def test_sphenix_without_conductivity_holds_its_diffusion_switch_at_zero(tmp_path, monkeypatch, conductivity):
+    # SPHENIX's switch raises diffusion_alpha at a contact whatever it starts from: a file
+    # that asks for no conductivity needs the switch's ceiling at 0; one with it keeps the switch.
+    monkeypatch.chdir(tmp_path)
+    files = lattice_sod(tmp_path / "sim", 3, 16, 10, 5, cross=8)
+    run = external.load_run(files.par, ["--set", f"dSphConductivity={conductivity}"], 2)
+    binary = _binary("--with-hydro-dimension=3 --with-adiabatic-index=7/5 --with-hydro=sphenix")
+    rows, sections, _ = swift.DRIVER.settings(run, binary)
+    sph = sections["SPH"]
+    row = next(r for r in rows if r.sphtest == "dSphConductivity")
+    assert sph["diffusion_alpha"] == conductivity and not row.unmapped
+    if conductivity == 0:
+        assert sph["diffusion_alpha_max"] == 0.0 and row.code == "SPH:diffusion_alpha_max"
+    else:
+        assert "diffusion_alpha_max" not in sph and "switch then moves it" in row.note
+    # Not in the file: SPHENIX runs its own switch, as SWIFT's users run it.
+    rows, sections, _ = swift.DRIVER.settings(external.load_run(files.par, [], 2), binary)
+    assert sections["SPH"]["diffusion_alpha"] == 0.0 and "diffusion_alpha_max" not in sections["SPH"]
+
+
 @pytest.mark.parametrize("config, reason", [
     ("--with-hydro-dimension=1 --with-adiabatic-index=7/5", "is built for 1D (--with-hydro-dimension=1); the scene is 3D"),
     ("--with-adiabatic-index=5/3", "is built for gamma 5/3 (--with-adiabatic-index); the scene needs 7/5"),

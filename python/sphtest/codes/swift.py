@@ -171,7 +171,7 @@ class Swift(base.Driver):
         sph["CFL_condition"] = cfl
         row("dEtaCourant", "SPH:CFL_condition", cfl,
             "sphtest dt = eta (fBall/2)/v_sig, SWIFT dt = 2 CFL kernel_gamma h / v_sig = 2 CFL fBall / v_sig")
-        _scheme_switches(v, scheme, sph, row)
+        _scheme_switches(v, scheme, sph, row, conductivity_set="dSphConductivity" in run.explicit)
         tol = float(v.get("dSphDensityTol", 1e-4))
         sph["h_tolerance"] = tol / dim
         row("dSphDensityTol", "SPH:h_tolerance", tol / dim, "a tolerance on h: dN/N = d dh/h")
@@ -232,8 +232,10 @@ class Swift(base.Driver):
         return timesteps_cost(folder / f"{run.outname}_timesteps.txt")
 
 
-def _scheme_switches(v: dict, scheme: str, sph: dict, row) -> None:
-    """Viscosity, conductivity, Balsara switch and the evolved variable: what the SWIFT scheme fixes or sets."""
+def _scheme_switches(v: dict, scheme: str, sph: dict, row, conductivity_set: bool = False) -> None:
+    """Viscosity, conductivity, Balsara switch and the evolved variable: what the SWIFT scheme fixes or sets.
+
+    ``conductivity_set``: the file (or --set) gives dSphConductivity; left out, SPHENIX runs its own switch."""
     alpha = float(v["dConstAlpha"])
     sph["viscosity_alpha"] = alpha
     if scheme == "sphenix":
@@ -243,7 +245,12 @@ def _scheme_switches(v: dict, scheme: str, sph: dict, row) -> None:
         row("dConstAlpha", "SPH:viscosity_alpha", alpha)
     row("dConstBeta", None, note="SWIFT's signal-velocity viscosity fixes beta = 3 (v_sig = c_i + c_j - 3 mu_ij)")
     conductivity = float(v.get("dSphConductivity", 0.0))
-    if scheme == "sphenix":
+    if scheme == "sphenix" and conductivity == 0 and conductivity_set:
+        # SPHENIX's switch raises diffusion_alpha at a contact from any start: only a
+        # ceiling of 0 keeps the run without conductivity.
+        sph["diffusion_alpha"] = sph["diffusion_alpha_max"] = 0.0
+        row("dSphConductivity", "SPH:diffusion_alpha_max", 0.0, "no conductivity: SPHENIX's switch held at 0")
+    elif scheme == "sphenix":
         sph["diffusion_alpha"] = conductivity
         row("dSphConductivity", "SPH:diffusion_alpha", conductivity,
             "SPHENIX's switch then moves it within [diffusion_alpha_min, diffusion_alpha_max] (code defaults)")
