@@ -52,7 +52,9 @@ def reference_seconds(folder) -> dict:
 
 
 def _builtin(rec: dict) -> bool:
-    return (rec.get("code") or {}).get("name", "sphtest") in ("sphtest", "builtin")
+    from .. import codes
+
+    return codes.is_builtin((rec.get("code") or {}).get("name"))
 
 
 def _stability_seconds(folder: Path) -> dict:
