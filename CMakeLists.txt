@@ -25,6 +25,7 @@ find_package(OpenMP)
 
 pybind11_add_module(_engine
   cpp/particles.cpp
+  cpp/thread_placement.cpp
   cpp/hydro/timestep.cpp
   cpp/neighbours/cells.cpp
   cpp/neighbours/force_blocks.cpp

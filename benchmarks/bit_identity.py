@@ -59,7 +59,7 @@ RUNS = [
 VEC3 = ("pos", "vel", "acc")
 SCALARS = ("mass", "u", "rho", "fball", "omega", "pressure", "sound", "divv", "curlv", "dent", "ent",
            "dt_courant", "dt_accel", "balsara", "rung", "iorder")
-UNTIMED = ("phase_seconds", "threads")  # step-record entries that are not results
+UNTIMED = ("phase_seconds", "threads", "pinned")  # step-record entries that are not results
 
 
 def dump_steps(steps: int) -> set:

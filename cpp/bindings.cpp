@@ -43,6 +43,7 @@ py::dict stats_dict(const StepStats& st) {
   d["force_interactions"] = st.force_interactions;
   d["particle_updates"] = st.particle_updates;
   d["threads"] = st.threads;
+  d["pinned"] = st.pinned;
   py::dict phases;
   for (int k = 0; k < PHASE_COUNT; ++k) phases[PHASE_NAMES[k]] = st.phase_seconds[k];
   d["phase_seconds"] = phases;
@@ -103,6 +104,7 @@ void bind_config(py::module_& m) {
       .def_readwrite("density_tol", &Config::density_tol)
       .def_readwrite("max_substeps", &Config::max_substeps)
       .def_readwrite("threads", &Config::threads)
+      .def_readwrite("pin_threads", &Config::pin_threads)
       .def_readwrite("simd", &Config::simd)
       .def_readwrite("lazy_drift", &Config::lazy_drift)
       .def_readwrite("symmetric_forces", &Config::symmetric_forces)

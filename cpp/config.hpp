@@ -27,6 +27,7 @@ struct Config {
   double density_tol = 1e-4;   // dSphDensityTol: |f| / nSmooth of the kernel-number condition
   int64_t max_substeps = 16384;  // iSphMaxSubsteps: a base step needing more is a fault (0: no bound)
   int threads = 0;             // 0: OpenMP default
+  bool pin_threads = true;     // taking every core: each thread on its own core for a step (thread_placement.hpp)
   bool simd = true;            // vector kernels where the CPU has them (false: the scalar loops, for tests)
   bool lazy_drift = true;      // drift only the cells a substep reads (false: every particle, for tests)
   bool symmetric_forces = true;  // every particle active: each pair once, for both (false: each its own, for tests)

@@ -161,3 +161,57 @@ def test_a_suite_on_one_core_runs_one_job_on_one_thread(tmp_path):
     assert (summary["jobs"], summary["threads"]) == (1, 1)
     steps = [json.loads(line) for line in next((tmp_path / "out" / "sod").rglob("*.steps.jsonl")).open()]
     assert steps and {s["threads"] for s in steps} == {1}
+
+
+_PLACEMENT = textwrap.dedent("""
+    import json, os, sys
+    import numpy as np
+    from sphtest.engine import Engine, EngineConfig
+    cores = os.sched_getaffinity(0)
+    rng = np.random.default_rng(5)
+    pos = rng.uniform(-0.5, 0.5, (4000, 3))
+    out = {}
+    for name, threads, pin in (("all", len(cores), True), ("unpinned", len(cores), False), ("one", 1, True)):
+        eng = Engine(pos, None, np.full(len(pos), 2.5e-4), 1.0, EngineConfig(n_smooth=32.0, threads=threads,
+                                                                             pin_threads=pin))
+        during = []
+        records = [eng.step(1e-3, stop=lambda: during.append(sorted(os.sched_getaffinity(0))) and False)
+                   for _ in range(2)]
+        out[name] = {"pinned": [r.pinned for r in records], "during": during,
+                     "after": sorted(os.sched_getaffinity(0)), "pos": eng.get("pos").tolist()}
+    out["cores"] = sorted(cores)
+    print(json.dumps(out))
+""")
+
+
+def _placement(**env) -> dict:
+    clean = {k: v for k, v in sphtest_env().items() if k not in ("OMP_PROC_BIND", "OMP_PLACES", "GOMP_CPU_AFFINITY")}
+    clean.update(env)
+    proc = subprocess.run([sys.executable, "-c", _PLACEMENT], capture_output=True, text=True, env=clean, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout)
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2,
+                    reason="core placement needs Linux and at least 2 cores")
+def test_an_engine_taking_every_core_holds_each_thread_on_its_own_for_a_step():
+    out = _placement()
+    cores = out["cores"]
+    everything = out["all"]
+    assert everything["pinned"] == [True, True]
+    # Between substeps the calling thread is on one core of the process's; after, on all of them again.
+    assert everything["during"] and all(len(d) == 1 and d[0] in cores for d in everything["during"])
+    assert everything["after"] == cores
+    for name in ("unpinned", "one"):  # asked not to, or one thread: the kernel places it
+        assert out[name]["pinned"] == [False, False]
+        assert all(d == cores for d in out[name]["during"]) and out[name]["after"] == cores
+    # Where the threads run changes no bit.
+    assert everything["pos"] == out["unpinned"]["pos"] == out["one"]["pos"]
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2,
+                    reason="core placement needs Linux and at least 2 cores")
+def test_a_users_own_thread_binding_is_left_alone():
+    out = _placement(OMP_PROC_BIND="false")
+    assert out["all"]["pinned"] == [False, False]
+    assert all(d == out["cores"] for d in out["all"]["during"])

@@ -15,6 +15,7 @@
 #include "passes/density.hpp"
 #include "passes/forces.hpp"
 #include "passes/marking.hpp"
+#include "thread_placement.hpp"
 
 namespace sph {
 
@@ -438,6 +439,11 @@ struct Simulation::BaseStep {
 StepStats Simulation::step(double dDelta) {
   if (!(dDelta > 0)) throw std::invalid_argument("dDelta must be positive");
   BaseStep b(dDelta, cfg_.velocity_damper, t_start_, t_end_);
+  // Each engine keeps its own thread count: another engine in this process (a
+  // benchmark alternating 1 and 2 threads) may have set a different one since.
+  use_threads(cfg_.threads);
+  const CorePlacement placement(cfg_.pin_threads);
+  b.st.pinned = placement.pinned();
   begin_step(b);
   // Substep by substep to the next tick a particle's step ends at (the next sync):
   // at the first every particle's step opens, later those that closed at the last.
@@ -475,9 +481,6 @@ void Simulation::check_substep_bound(const BaseStep& b) {
 // saved for the guards, every particle's rung, and its step opened from tick 0.
 void Simulation::begin_step(BaseStep& b) {
   std::copy(phase_seconds_, phase_seconds_ + PHASE_COUNT, b.phase0);
-  // Each engine keeps its own thread count: another engine in this process (a
-  // benchmark alternating 1 and 2 threads) may have set a different one since.
-  use_threads(cfg_.threads);
   b.st.threads = thread_limit();
   // A first force pass needs every particle's list current (not so after set_u or
   // set_vel following a partial substep, or after a restore).

@@ -48,6 +48,7 @@ struct StepStats {
   double phase_seconds[PHASE_COUNT] = {0, 0, 0, 0, 0};
   double seconds = 0;  // the whole step
   int threads = 1;     // OpenMP threads the step ran with
+  bool pinned = false;  // each on a core of its own (thread_placement.hpp)
   Totals totals;       // at the end of the step
 };
 

@@ -55,6 +55,7 @@ class Config:
     density_tol: float
     max_substeps: int
     threads: int
+    pin_threads: bool
     simd: bool
     lazy_drift: bool
     symmetric_forces: bool
@@ -82,6 +83,7 @@ class StepStats(TypedDict):
     force_interactions: int
     particle_updates: int
     threads: int
+    pinned: bool                      # each thread on a core of its own for the step
     phase_seconds: dict[str, float]   # cells, marking, density, forces, integrate
     kinetic: float
     thermal: float

@@ -80,6 +80,7 @@ class StepRecord:
     # (whose density a partial substep needs), density, forces, integrate (the rest).
     phase_seconds: dict = field(default_factory=dict)
     threads: int = 1  # OpenMP threads the step ran with
+    pinned: bool = False  # each on a core of its own (EngineConfig.pin_threads)
 
 
 class Engine:
