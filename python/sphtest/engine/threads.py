@@ -16,6 +16,10 @@ Three decisions, each measured (benchmarks/README.md, "Threads on a shared machi
   18432-particle tube faster): below ``MIN_PARTICLES_PER_THREAD`` particles a thread,
   a step's barriers cost more than the work they share.
 - **Jobs x threads within the cores** for sweeps and suites (``fit_jobs``).
+- **Where the threads run** is the engine's own (``EngineConfig.pin_threads``,
+  ``cpp/thread_placement.hpp``): taking every core, it holds each thread on a core
+  of its own for a step. Beside another process's busy core the kernel kept both
+  threads on the free one, and 2 threads ran slower than 1.
 """
 from __future__ import annotations
 
