@@ -129,8 +129,13 @@ struct Solver {
   static int64_t padded(int64_t n) { return (n + LANES - 1) / LANES * LANES; }
 
   // Supports change little between steps: the first search reaches a little
-  // beyond the old H; the solve searches again if H grows past it.
-  double first_radius(int64_t i) const { return std::min(1.1 * std::min(p.fball[i], H_cap), H_cap); }
+  // beyond the old H; the solve searches again if H grows past it. Every
+  // candidate costs its selection and each Newton pass's kernel sum: 2 % beyond
+  // took 0.94 of 10 %'s time on the 3D tube and 0.86 on a 32^3 blast (whose
+  // particles mostly keep their H); at 0 % every support grown by round-off
+  // searched twice, and the tube took 2.5x as long.
+  static constexpr double FIRST_REACH = 1.02;
+  double first_radius(int64_t i) const { return std::min(FIRST_REACH * std::min(p.fball[i], H_cap), H_cap); }
 
   // sum_j w and sum_j (d w + q dw/dq) over the candidates inside H; w, dw kept.
   // Sums run in LANES interleaved partial sums (a fixed order, so the result does
