@@ -186,7 +186,8 @@ def test_full_smoke_suite_passes(tmp_path):
     # Every scene case's compare verdict (preset bounds at its resolution) agrees with the suite's.
     cases = json.loads((tmp_path / "out" / "summary.json").read_text())["cases"]
     verdicts = {r["case"]: r.get("compare_verdict") for r in cases if r["kind"] == "scene"}
-    assert len(verdicts) == 9 and set(verdicts.values()) == {"pass"}, verdicts
+    scenes = {c.name for c in suite_cases.load_suite("smoke").cases if c.ic}
+    assert set(verdicts) == scenes and len(scenes) >= 10 and set(verdicts.values()) == {"pass"}, verdicts
 
 
 def test_a_cases_compare_runs_beside_the_next_cases_run(tmp_path, monkeypatch):
