@@ -188,9 +188,13 @@ def main(argv=None) -> int:
         run_all(work, args.code_path)
         meta_path.write_text(json.dumps(meta) + "\n")
     rows = collect(work)
+    if not rows:  # every run failed (said above): the last table stays
+        print(f"code_peers: no run in {work} gave a row; results/code_peers.* not written", file=sys.stderr)
+        return 1
+    from sphtest.io import atomic
     RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "code_peers.json").write_text(json.dumps({"meta": meta, "rows": rows}, indent=1) + "\n")
-    (RESULTS / "code_peers.md").write_text(markdown(rows, meta))
+    atomic.write_text(RESULTS / "code_peers.json", json.dumps({"meta": meta, "rows": rows}, indent=1) + "\n")
+    atomic.write_text(RESULTS / "code_peers.md", markdown(rows, meta))
     print(markdown(rows, meta))
     return 0
 

@@ -316,3 +316,17 @@ def test_sedov_thesis_benchmark_reports_time_memory_and_energy():
     # The blast holds its energy (kinetic + thermal) to well under a percent over three steps.
     assert abs(out["energy_change"]) < 1e-2
     assert out["t_end"] == pytest.approx(3 * out["dDelta"])
+
+
+def test_a_peer_table_with_no_run_keeps_the_last_one(tmp_path, monkeypatch):
+    import code_peers
+    results = tmp_path / "results"
+    results.mkdir()
+    (results / "code_peers.md").write_text("the last table\n")
+    monkeypatch.setattr(code_peers, "RESULTS", results)
+    work = tmp_path / "work"
+    work.mkdir()
+    (work / "meta.json").write_text('{"commit": "x", "cpu": "y", "load": "0", "date": "z"}\n')
+    assert code_peers.main(["--work", str(work), "--table-only"]) == 1
+    assert (results / "code_peers.md").read_text() == "the last table\n"
+    assert not (results / "code_peers.json").exists()
