@@ -184,6 +184,10 @@ _PLACEMENT = textwrap.dedent("""
 """)
 
 
+_two_cores = pytest.mark.skipif(not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2,
+                                reason="core placement needs Linux and at least 2 cores")
+
+
 def _placement(**env) -> dict:
     clean = {k: v for k, v in sphtest_env().items() if k not in ("OMP_PROC_BIND", "OMP_PLACES", "GOMP_CPU_AFFINITY")}
     clean.update(env)
@@ -192,8 +196,7 @@ def _placement(**env) -> dict:
     return json.loads(proc.stdout)
 
 
-@pytest.mark.skipif(not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2,
-                    reason="core placement needs Linux and at least 2 cores")
+@_two_cores
 def test_an_engine_taking_every_core_holds_each_thread_on_its_own_for_a_step():
     out = _placement()
     cores = out["cores"]
@@ -209,8 +212,7 @@ def test_an_engine_taking_every_core_holds_each_thread_on_its_own_for_a_step():
     assert everything["pos"] == out["unpinned"]["pos"] == out["one"]["pos"]
 
 
-@pytest.mark.skipif(not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2,
-                    reason="core placement needs Linux and at least 2 cores")
+@_two_cores
 def test_a_users_own_thread_binding_is_left_alone():
     out = _placement(OMP_PROC_BIND="false")
     assert out["all"]["pinned"] == [False, False]

@@ -167,7 +167,8 @@ TABLE: tuple = (
              "particle", "substeps", valid=lambda v: 1 <= v <= 1 << 40, expected="a count from 1 to 2^40"),
     _engine("threads", "int", 0, "OpenMP threads (0: by the particle count, at most OMP_NUM_THREADS or the cores); `--threads`"),
     _engine("pin_threads", "bool", True, "taking every core this process may use: each thread held on a core of "
-            "its own for a step (False: the kernel places them; OMP_PROC_BIND or OMP_PLACES set: the user's binding)"),
+            "its own for a step (False: the kernel places them; OMP_PROC_BIND, OMP_PLACES or GOMP_CPU_AFFINITY "
+            "set: the user's binding)"),
     _engine("simd", "bool", True, "vector kernels where the CPU has them (False: the scalar loops)"),
     _engine("lazy_drift", "bool", True, "drift only the cells a substep reads (False: every particle)"),
     _engine("symmetric_forces", "bool", True, "all active: each pair once, for both (False: each particle its own)"),
