@@ -103,6 +103,7 @@ void bind_config(py::module_& m) {
       .def_readwrite("ball_size_limit", &Config::ball_size_limit)
       .def_readwrite("density_tol", &Config::density_tol)
       .def_readwrite("max_substeps", &Config::max_substeps)
+      .def_readwrite("keep_step_start", &Config::keep_step_start)
       .def_readwrite("threads", &Config::threads)
       .def_readwrite("pin_threads", &Config::pin_threads)
       .def_readwrite("simd", &Config::simd)
@@ -114,14 +115,17 @@ void bind_config(py::module_& m) {
 // One base step with Python's signals (and stop(), if given) polled between substeps.
 py::dict step_polling(Simulation& s, double dDelta, py::object stop) {
   // Between substeps: Python's signal handlers run (a Ctrl-C's KeyboardInterrupt,
-  // or a handler of the caller's), then stop() if given; either ends the step,
-  // restored to its start, and the Python exception (if any) is raised here.
+  // or a handler of the caller's), then stop() if given and the step's start is
+  // kept (without it a stop waits for the step's end, where the caller asks again).
+  // A stop ends the step, restored to its start; an exception ends it as well
+  // (mid-step without a kept start) and is raised here.
   std::unique_ptr<py::error_already_set> raised;
+  const bool undoable = s.config().keep_step_start;
   s.interrupted = [&]() {
     py::gil_scoped_acquire gil;
     try {
       if (PyErr_CheckSignals() != 0) throw py::error_already_set();
-      return !stop.is_none() && stop().cast<bool>();
+      return undoable && !stop.is_none() && stop().cast<bool>();
     } catch (py::error_already_set& err) {
       raised = std::make_unique<py::error_already_set>(std::move(err));
       return true;

@@ -26,6 +26,10 @@ struct Config {
   double ball_size_limit = std::numeric_limits<double>::infinity();  // dBallSizeLimit
   double density_tol = 1e-4;   // dSphDensityTol: |f| / nSmooth of the kernel-number condition
   int64_t max_substeps = 16384;  // iSphMaxSubsteps: a base step needing more is a fault (0: no bound)
+  // bSphKeepStepStart: a copy of each base step's start (150 bytes a particle), so
+  // that a fault or a stop between substeps undoes the step; without it a stop
+  // request waits for the step's end and a fault leaves the state where it failed.
+  bool keep_step_start = false;
   int threads = 0;             // 0: OpenMP default
   bool pin_threads = true;     // taking every core: each thread on its own core for a step (thread_placement.hpp)
   bool simd = true;            // vector kernels where the CPU has them (false: the scalar loops, for tests)

@@ -1,6 +1,8 @@
 """The compiled engine: kernels, neighbour search, density, conservation, damping, guards."""
 import math
+import os
 import signal
+import threading
 
 import numpy as np
 import pytest
@@ -262,17 +264,32 @@ def test_step_record_totals_and_phase_seconds():
     assert sum(rec.phase_seconds.values()) <= rec.wall_seconds
 
 
-def test_runaway_particle_stops_the_run_and_keeps_last_good_state():
+def runaway_engine(**config):
     pos = lattice((8, 8, 8), 3)
     N = len(pos)
     vel = np.zeros((N, 3))
     vel[17, 0] = 100.0  # crosses more than half the box in one step of 0.01
-    eng = Engine(pos, vel, 1.0 / N, 1.0, EngineConfig(n_smooth=32, courant_step=False, accel_step=False))
+    return Engine(pos, vel, 1.0 / N, 1.0, EngineConfig(n_smooth=32, courant_step=False, accel_step=False, **config))
+
+
+def test_runaway_particle_stops_the_run_and_keeps_last_good_state():
+    eng = runaway_engine(keep_step_start=True)
     before = eng.state()
     with pytest.raises(EngineFault, match=r"particle 17: moved .* more than half the box"):
         eng.step(0.01)
     after = eng.state()
     assert np.array_equal(before["pos"], after["pos"]) and after["time"] == before["time"]
+
+
+def test_a_fault_without_the_kept_start_leaves_the_state_as_it_failed_and_no_step_after():
+    eng = runaway_engine()
+    with pytest.raises(EngineFault, match=r"particle 17: moved .* more than half the box"):
+        eng.step(0.01)
+    assert eng.raw.steps_done == 0 and eng.state()["vel"][17, 0] != 100.0  # the opening kick is in it
+    for again in (lambda: eng.step(0.01), eng.compute_density, eng.compute_forces):
+        with pytest.raises(EngineFault, match=r"step 1 stopped mid-way and its start was not kept "
+                                              r"\(bSphKeepStepStart off\), so the state is mid-step"):
+            again()
 
 
 def test_nan_in_input_is_refused():
@@ -329,7 +346,7 @@ def assert_same_state(a: dict, b: dict) -> None:
 
 
 def test_a_step_stopped_between_substeps_is_undone_and_then_runs_as_if_never_stopped():
-    a, b = tube_engine(), tube_engine()
+    a, b = tube_engine(keep_step_start=True), tube_engine()
     for eng in (a, b):
         eng.step(0.01)
     before = state(a)
@@ -346,7 +363,7 @@ def test_a_step_stopped_between_substeps_is_undone_and_then_runs_as_if_never_sto
 def test_the_first_step_stopped_and_run_again_is_the_step_never_stopped():
     """The first step computes the initial forces before its first substep: its saved
     start holds them, so running it again after a stop starts from them."""
-    a, b = tube_engine(), tube_engine()
+    a, b = tube_engine(keep_step_start=True), tube_engine()
     polls = []
     with pytest.raises(StepInterrupted, match="step 1 interrupted after 1 substeps"):
         a.step(0.01, stop=lambda: polls.append(1) or len(polls) >= 3)
@@ -356,19 +373,47 @@ def test_the_first_step_stopped_and_run_again_is_the_step_never_stopped():
     assert_same_state(state(a), state(b))
 
 
+def press_ctrl_c():
+    signal.raise_signal(signal.SIGINT)  # Python's default handler: KeyboardInterrupt
+    return False
+
+
 def test_ctrl_c_inside_a_step_raises_keyboard_interrupt_with_the_step_undone():
-    eng = tube_engine()
+    eng = tube_engine(keep_step_start=True)
     eng.step(0.01)
     before = state(eng)
-
-    def press_ctrl_c():
-        signal.raise_signal(signal.SIGINT)  # Python's default handler: KeyboardInterrupt
-        return False
-
     with pytest.raises(KeyboardInterrupt):
         eng.step(0.01, stop=press_ctrl_c)
     assert eng.raw.steps_done == 1
     assert_same_state(state(eng), before)
+
+
+def test_without_the_kept_start_a_stop_waits_for_the_steps_end():
+    """stop() is not asked: the step runs to its end, as one never asked to stop."""
+    a, b = tube_engine(), tube_engine()
+    polls = []
+    for eng in (a, b):
+        eng.step(0.01)
+    rec = a.step(0.01, stop=lambda: polls.append(1) or True)
+    assert polls == [] and rec.substeps > 1 and a.raw.steps_done == 2
+    b.step(0.01)
+    assert_same_state(state(a), state(b))
+
+
+def test_ctrl_c_inside_a_step_without_the_kept_start_leaves_the_engine_refusing_to_go_on():
+    """Python's signals are still polled: a step that would never end stops on a Ctrl-C."""
+    eng = tube_engine(max_substeps=1 << 40)
+    eng.step(0.01)
+    ctrl_c = threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT))
+    ctrl_c.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            eng.step(1e6)
+    finally:
+        ctrl_c.cancel()
+    assert eng.raw.steps_done == 1
+    with pytest.raises(EngineFault, match="step: step 2 stopped mid-way"):
+        eng.step(0.01)
 
 
 def test_a_fault_between_steps_leaves_the_state_where_the_last_step_ended():
@@ -384,7 +429,7 @@ def test_a_fault_between_steps_leaves_the_state_where_the_last_step_ended():
 
 
 def test_a_base_step_beyond_the_substep_bound_is_a_fault_with_its_reason():
-    eng = tube_engine(max_substeps=64)
+    eng = tube_engine(max_substeps=64, keep_step_start=True)
     before = eng.get("pos")
     with pytest.raises(EngineFault) as err:
         eng.step(1e6)

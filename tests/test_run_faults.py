@@ -31,7 +31,7 @@ def test_huge_ddelta_is_refused_by_run_in_one_line(tmp_path, monkeypatch, capsys
 # -- signals: a stop mid-step checkpoints the last finished step ---------------------------------
 
 def test_signal_mid_step_checkpoints_the_step_before_and_restart_matches(tmp_path, monkeypatch):
-    par = reference_and_twin(tmp_path, monkeypatch, n_steps=8)
+    par = reference_and_twin(tmp_path, monkeypatch, n_steps=8, bSphKeepStepStart=1)
     settings = runner.settings_from(params.load(par, require_infile=True))
     armed, calls = [], []
     real = runner._StopRequest.requested
@@ -94,7 +94,7 @@ def wait_for(predicate, seconds=60.0):
 
 
 def test_sigint_stops_a_step_that_would_never_end_within_a_second(tmp_path):
-    sod_1d(tmp_path, dDelta=1e6, iSphMaxSubsteps=1 << 40)
+    sod_1d(tmp_path, dDelta=1e6, iSphMaxSubsteps=1 << 40, bSphKeepStepStart=1)
     proc = start_run(tmp_path)
     try:
         assert wait_for(lambda: (tmp_path / "sod1d.log").exists())  # the first step has begun
@@ -109,6 +109,23 @@ def test_sigint_stops_a_step_that_would_never_end_within_a_second(tmp_path):
     # loaded machine (before, the signal waited for the step's end: never).
     assert proc.returncode == 130 and waited < 5.0, (proc.returncode, waited, proc.stderr.read())
     assert not (tmp_path / ".lockfile").exists() and not (tmp_path / "sod1d.chk.npz").exists()
+
+
+def test_without_the_kept_start_a_sigint_waits_for_the_step_and_a_second_ends_the_process(tmp_path):
+    sod_1d(tmp_path, dDelta=1e6, iSphMaxSubsteps=1 << 40)
+    proc = start_run(tmp_path)
+    try:
+        assert wait_for(lambda: (tmp_path / "sod1d.log").exists())  # the first step has begun
+        time.sleep(0.3)
+        proc.send_signal(signal.SIGINT)
+        with pytest.raises(subprocess.TimeoutExpired):  # the step runs on (it would never end)
+            proc.wait(timeout=1.0)
+        proc.send_signal(signal.SIGINT)  # the default action now: the process ends at once
+        proc.wait(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == -signal.SIGINT, (proc.returncode, proc.stderr.read())
+    assert not (tmp_path / "sod1d.chk.npz").exists()
 
 
 # -- restart after SIGKILL: no repeated records, the same result ---------------------------------

@@ -172,8 +172,9 @@ _PLACEMENT = textwrap.dedent("""
     pos = rng.uniform(-0.5, 0.5, (4000, 3))
     out = {}
     for name, threads, pin in (("all", len(cores), True), ("unpinned", len(cores), False), ("one", 1, True)):
+        # (keep_step_start: stop() is asked between substeps, where it looks at the placement)
         eng = Engine(pos, None, np.full(len(pos), 2.5e-4), 1.0, EngineConfig(n_smooth=32.0, threads=threads,
-                                                                             pin_threads=pin))
+                                                                             pin_threads=pin, keep_step_start=True))
         during = []
         records = [eng.step(1e-3, stop=lambda: during.append(sorted(os.sched_getaffinity(0))) and False)
                    for _ in range(2)]

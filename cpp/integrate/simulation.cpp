@@ -262,6 +262,8 @@ void Simulation::restore_and_throw(const std::string& msg) {
 }
 
 void Simulation::restore_saved() {
+  if (in_step_ && !saved_valid_) left_mid_step_ = steps_ + 1;  // its start was not kept
+  in_step_ = false;
   if (saved_valid_ && saved_.size() == p_.size()) {
     saved_.restore(p_);
     derive_thermo();
@@ -303,7 +305,15 @@ void Simulation::density_pass(const char* when, bool cells_current) {
   if (i >= 0) fault(i, "grad-h factor Omega " + fmt(p_.omega[i]) + " is not positive and finite");
 }
 
+void Simulation::require_step_end(const char* what) const {
+  if (left_mid_step_ == 0) return;
+  throw SimulationFault(std::string(what) + ": step " + std::to_string(left_mid_step_) +
+                        " stopped mid-way and its start was not kept (bSphKeepStepStart off), so the "
+                        "state is mid-step; expected a new engine, or one restored from a checkpoint");
+}
+
 void Simulation::compute_density() {
+  require_step_end("compute_density");
   next_rung_ready_ = false;  // lists (and, with the forces, the criteria) change
   p_.set_all_need_density();
   const bool first = !thermal_ready_;
@@ -321,6 +331,7 @@ void Simulation::compute_density() {
 }
 
 void Simulation::compute_forces() {
+  require_step_end("compute_forces");
   compute_density();
   p_.vpred = p_.vel;
   p_.thermal_pred = p_.thermal;
@@ -331,6 +342,7 @@ void Simulation::compute_forces() {
 
 std::vector<uint8_t> Simulation::marked_for(const std::vector<uint8_t>& active) {
   if ((int64_t)active.size() != p_.size()) throw std::invalid_argument("marked_for: wrong length");
+  require_step_end("marked_for");
   if (!density_ready_) compute_density();
   rebuild_cells();
   cells_.set_hmax(p_.fball);
@@ -346,6 +358,7 @@ std::vector<uint8_t> Simulation::marked_for(const std::vector<uint8_t>& active) 
 
 void Simulation::set_u(const ScalarArray& u) {
   if (u.size() != p_.size()) throw std::invalid_argument("set_u: wrong length");
+  require_step_end("set_u");
   if (!density_ready_) compute_density();
   for (int64_t i = 0; i < p_.size(); ++i) {
     if (!(u[i] > 0) || !std::isfinite(u[i])) throw std::invalid_argument("set_u: u must be positive and finite");
@@ -359,6 +372,7 @@ void Simulation::set_u(const ScalarArray& u) {
 
 void Simulation::set_vel(const Vec3Array& vel) {
   if (vel.rows() != p_.size()) throw std::invalid_argument("set_vel: wrong length");
+  require_step_end("set_vel");
   p_.vel = vel;
   for (int k = cfg_.dim; k < 3; ++k) p_.vel.col(k).setZero();
   p_.vpred = p_.vel;
@@ -383,6 +397,7 @@ void Simulation::restore(double time, int64_t steps) {
   derive_thermo();
   time_ = time;
   steps_ = steps;
+  left_mid_step_ = 0;  // the arrays are a checkpoint's now
   thermal_ready_ = density_ready_ = forces_ready_ = true;
   next_rung_ready_ = false;
   list_perm_.clear();
@@ -438,6 +453,7 @@ struct Simulation::BaseStep {
 
 StepStats Simulation::step(double dDelta) {
   if (!(dDelta > 0)) throw std::invalid_argument("dDelta must be positive");
+  require_step_end("step");
   BaseStep b(dDelta, cfg_.velocity_damper, t_start_, t_end_);
   // Each engine keeps its own thread count: another engine in this process (a
   // benchmark alternating 1 and 2 threads) may have set a different one since.
@@ -455,12 +471,15 @@ StepStats Simulation::step(double dDelta) {
   return end_step(b);
 }
 
-// Between substeps: a request to stop (a signal) ends the step at its start.
+// Between substeps: a request to stop (a signal) ends the step at its start, or
+// (its start not kept) where it is, the engine then refusing to go on from there.
 void Simulation::stop_if_interrupted(const BaseStep& b) {
   if (!interrupted || !interrupted()) return;
+  const bool kept = saved_valid_;
   restore_saved();
   throw StepInterrupted("step " + std::to_string(steps_ + 1) + " interrupted after " +
-                        std::to_string(b.st.substeps) + " substeps");
+                        std::to_string(b.st.substeps) + " substeps" +
+                        (kept ? "" : ", its start not kept: the state is mid-step"));
 }
 
 // A base step that needs more than max_substeps substeps is a fault, named by
@@ -499,8 +518,11 @@ void Simulation::begin_step(BaseStep& b) {
     forces_ready_ = true;
   }
   // Saved with its forces, so that a restored state is one a step starts from.
-  saved_.save(p_);
-  saved_valid_ = true;
+  if (cfg_.keep_step_start) {
+    saved_.save(p_);
+    saved_valid_ = true;
+  }
+  in_step_ = true;
   saved_time_ = time_;
   // Rungs from the criteria at the synchronised start, then the neighbour limiter:
   // found at the end of the last step when nothing changed since.
@@ -511,7 +533,9 @@ void Simulation::begin_step(BaseStep& b) {
     start_rungs(b.dDelta);
   }
   next_rung_ready_ = false;
-  saved_.rung = p_.rung;
+  if (saved_valid_) saved_.rung = p_.rung;
+  // The rungs the step starts on (rungs <= TICK_BITS).
+  b.st.rung_histogram = histogram(p_.size(), TICK_BITS + 1, [&](int64_t i) { return p_.rung[i]; });
   b.st.dt_min = b.dDelta;
   b.st.dt_max = 0;
   // (t_start, t_end kept between steps: fresh 16 MB blocks at 128^3 cost their page faults every step.)
@@ -704,16 +728,14 @@ StepStats Simulation::end_step(BaseStep& b) {
   drift_.clear();  // the last substep was a full one: every particle is current
   ++steps_;
   StepStats& st = b.st;
-  const int64_t n = p_.size();
   st.time = time_;
-  st.rung_histogram = histogram(n, TICK_BITS + 1, [&](int64_t i) { return saved_.rung[i]; });  // (rungs <= TICK_BITS)
   while (st.rung_histogram.size() > 1 && st.rung_histogram.back() == 0) st.rung_histogram.pop_back();
   st.density_interactions = density_interactions - b.density0;
   st.force_interactions = force_interactions - b.force0;
   st.particle_updates = particle_updates - b.updates0;
   // The saved start is this step's only: between steps (where a sort moves mass
   // and iorder, which it does not keep) a fault leaves the state as it is.
-  saved_valid_ = false;
+  saved_valid_ = in_step_ = false;
   // The next step's rungs while this step's closing lists are current (the sort
   // below does not renumber them), kept aside: rung stays what this step used.
   if (nb_.gather_valid) {

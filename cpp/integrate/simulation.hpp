@@ -23,7 +23,8 @@ namespace sph {
 struct SimulationFault : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
-// A step stopped between substeps because interrupted() said so; the state is the step's start.
+// A step stopped between substeps because interrupted() said so; the state is the step's
+// start if it was kept (keep_step_start), else mid-step.
 struct StepInterrupted : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
@@ -109,7 +110,8 @@ class Simulation {
   void stop_if_interrupted(const BaseStep& b);
   void check_substep_bound(const BaseStep& b);
   StepStats end_step(BaseStep& b);
-  void restore_saved();  // back to the state at the start of the base step
+  void restore_saved();  // back to the state at the start of the base step, if kept
+  void require_step_end(const char* what) const;  // no step was left mid-way
   // vpred, thermal_pred, rho^(gamma-1), u, P, c and Balsara from the saved or checkpointed
   // arrays, at a synchronised point (the same bits as the passes that wrote them).
   void derive_thermo();
@@ -128,6 +130,10 @@ class Simulation {
   Particles p_;
   SavedState saved_;  // the state at the start of the base step (guards restore it)
   bool saved_valid_ = false;  // saved_ is the start of the step running now
+  bool in_step_ = false;      // a base step runs (from its saved start to its end)
+  // A step stopped mid-way with its start not kept: the state is mid-step, and
+  // only a checkpoint's restore makes it one a step can start from.
+  int64_t left_mid_step_ = 0;  // that step's number (0: none)
   NeighbourLists nb_;
   ForceScratch force_scratch_;
   CellList cells_;

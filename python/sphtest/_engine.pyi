@@ -54,6 +54,7 @@ class Config:
     ball_size_limit: float
     density_tol: float
     max_substeps: int
+    keep_step_start: bool
     threads: int
     pin_threads: bool
     simd: bool

@@ -52,7 +52,8 @@ EngineConfig.__module__ = __name__
 
 
 class StepInterrupted(Exception):
-    """A base step stopped between substeps on request; the engine is back at the step's start."""
+    """A base step stopped between substeps on request; the engine is back at the step's start
+    (``keep_step_start``: without it a stop request waits for the step's end)."""
 
 
 @dataclass
@@ -125,11 +126,14 @@ class Engine:
             raise EngineFault(str(err)) from None
 
     def step(self, dDelta: float, stop=None) -> StepRecord:
-        """Advance one base step; on a guard fault the state is the last good one.
+        """Advance one base step. On a guard fault the state is the step's start when
+        ``keep_step_start`` kept it; else it is where the fault found it, and the engine
+        refuses to go on from there.
 
-        Between substeps Python's signal handlers run and ``stop()`` (if given) is asked;
-        a KeyboardInterrupt, or ``stop()`` true, ends the step with the state at its start
-        (the latter as :class:`StepInterrupted`).
+        Between substeps Python's signal handlers run; a KeyboardInterrupt ends the step
+        (at its start, or mid-step as above). With the start kept, ``stop()`` (if given) is
+        asked as well, and true ends the step at its start as :class:`StepInterrupted`;
+        without it the step runs to its end, where the caller asks again.
         """
         import time as _time
 

@@ -165,6 +165,9 @@ TABLE: tuple = (
     _sphtest("iSphMaxSubsteps", "max_substeps", "int", 16384, "most substeps a base step may take; a step that "
              "needs more (a dDelta far above the particles' time steps) stops the run with a fault naming the "
              "particle", "substeps", valid=lambda v: 1 <= v <= 1 << 40, expected="a count from 1 to 2^40"),
+    _sphtest("bSphKeepStepStart", "keep_step_start", "bool", False, "keep a copy of each base step's start "
+             "(150 bytes a particle): a signal stops a run between substeps, a fault leaves the state as the step "
+             "found it (0: a signal stops the run at the step's end)"),
     _engine("threads", "int", 0, "OpenMP threads (0: by the particle count, at most OMP_NUM_THREADS or the cores); `--threads`"),
     _engine("pin_threads", "bool", True, "taking every core this process may use: each thread held on a core of "
             "its own for a step (False: the kernel places them; OMP_PROC_BIND, OMP_PLACES or GOMP_CPU_AFFINITY "

@@ -4,9 +4,9 @@ Reads ``achInFile``, runs ``nSteps`` base steps of ``dDelta``, writes
 ``{achOutName}.{step:05d}`` every ``iOutInterval`` steps and at the end, the
 14-column ``{achOutName}.log`` pkdgrav3 writes, and a machine-readable
 ``{achOutName}.steps.jsonl``. Snapshots and checkpoints are written atomically.
-SIGINT/SIGTERM stop the run between substeps (within a substep's time): the step
-under way is undone, the last finished one checkpointed; a second signal ends the
-process at once. The output folder is locked for the run (:mod:`.outputs`), and a
+SIGINT/SIGTERM stop the run at the end of the step under way and checkpoint it; with
+bSphKeepStepStart (the step's start kept) between substeps, within a substep's time, the
+step undone and the last finished one checkpointed. A second signal ends the process at once. The output folder is locked for the run (:mod:`.outputs`), and a
 checkpoint records what the run was, so ``--restart`` refuses a changed one.
 """
 from __future__ import annotations
@@ -66,9 +66,11 @@ class RunSettings:
 
 
 # What a checkpoint's run was: the parameters the engine and the output units read (the
-# substep bound aside: raising it is how one continues a run it stopped). A restart with
-# any of them changed, or another IC (by its SHA-256), would continue another run than the saved one.
-RESTART_PARAMETERS = tuple(s.parameter for s in parameters.ENGINE if s.parameter not in (None, "iSphMaxSubsteps")) \
+# substep bound aside: raising it is how one continues a run it stopped; and the kept step
+# start, which changes no result). A restart with any of them changed, or another IC (by its
+# SHA-256), would continue another run than the saved one.
+RESTART_PARAMETERS = tuple(s.parameter for s in parameters.ENGINE
+                           if s.parameter not in (None, "iSphMaxSubsteps", "bSphKeepStepStart")) \
     + ("dDelta", "dMeanMolWeight", "dKpcUnit", "dMsolUnit", "dGasConst")
 
 
@@ -255,7 +257,8 @@ def restore_checkpoint(eng: Engine, s: RunSettings) -> tuple[int, dict]:
 
 
 class _StopRequest:
-    """SIGINT/SIGTERM: the first asks the run to stop (polled between substeps), a second
+    """SIGINT/SIGTERM: the first asks the run to stop (after the step, or between substeps when
+    the engine keeps the step's start), a second
     one ends the process at once (the default action is put back for it)."""
 
     def __init__(self):
@@ -393,7 +396,7 @@ class _LockedRun:
             for step in range(self.start_step + 1, s.n_steps + 1):
                 try:
                     rec = eng.step(s.delta, stop=stop.requested)
-                except StepInterrupted:  # the engine is back at the end of the step before
+                except StepInterrupted:  # (a kept start) the engine is back at the end of the step before
                     return self.stopped(step - 1, stop)
                 self.after_step(step, rec, writes)
                 if stop.requested() and step < s.n_steps:
