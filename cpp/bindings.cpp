@@ -184,9 +184,13 @@ void bind_simulation(py::module_& m) {
         return view(a.data(), {(py::ssize_t)a.size()}, self); })
 #define SCALAR(name) SCALAR_AS(#name, name)
       VEC3(pos) VEC3(vel) VEC3(acc)
-      SCALAR(mass) SCALAR(u) SCALAR(rho) SCALAR(fball) SCALAR(omega) SCALAR(pressure) SCALAR(sound)
+      SCALAR(mass) SCALAR(u) SCALAR(rho) SCALAR(fball) SCALAR(omega)
       SCALAR(divv) SCALAR(curlv) SCALAR_AS("dent", dthermal) SCALAR_AS("ent", thermal) SCALAR(dt_courant) SCALAR(dt_accel)
-      SCALAR(balsara) SCALAR(rung) SCALAR(iorder);
+      SCALAR(rung) SCALAR(iorder)
+      // Functions of the arrays above, not stored: each read computes a fresh copy.
+      .def_property_readonly("pressure", [](const Simulation& s) { return s.thermo(Simulation::Thermo::PRESSURE); })
+      .def_property_readonly("sound", [](const Simulation& s) { return s.thermo(Simulation::Thermo::SOUND); })
+      .def_property_readonly("balsara", [](const Simulation& s) { return s.thermo(Simulation::Thermo::BALSARA); });
 #undef VEC3
 #undef SCALAR
 #undef SCALAR_AS

@@ -12,8 +12,8 @@ namespace sph {
 
 void Particles::resize(int64_t n) {
   pos.resize(n, 3); vel.resize(n, 3); acc.resize(n, 3); vpred.resize(n, 3);
-  for (ScalarArray* a : {&mass, &thermal, &thermal_pred, &dthermal, &u, &rho, &fball, &omega, &pressure, &sound,
-                         &divv, &curlv, &balsara, &dt_courant, &dt_accel})
+  for (ScalarArray* a : {&mass, &thermal, &thermal_pred, &dthermal, &u, &rho, &fball, &omega, &divv, &curlv,
+                         &dt_courant, &dt_accel})
     a->setZero(n);
   rho_gm1.setOnes(n);
   acc.setZero(); vpred.setZero();
@@ -49,12 +49,11 @@ void Particles::list_active() {
 constexpr auto PARTICLE_ARRAYS = std::make_tuple(
     &Particles::pos, &Particles::vel, &Particles::acc, &Particles::vpred, &Particles::mass, &Particles::thermal,
     &Particles::thermal_pred, &Particles::dthermal, &Particles::u, &Particles::rho, &Particles::fball, &Particles::omega,
-    &Particles::pressure, &Particles::sound, &Particles::divv, &Particles::curlv, &Particles::balsara,
-    &Particles::rho_gm1, &Particles::dt_courant, &Particles::dt_accel, &Particles::rung, &Particles::iorder,
+    &Particles::divv, &Particles::curlv, &Particles::rho_gm1, &Particles::dt_courant, &Particles::dt_accel, &Particles::rung, &Particles::iorder,
     &Particles::active, &Particles::needs_density);
 
 #if defined(__x86_64__) && defined(__GLIBCXX__)
-static_assert(sizeof(Particles) == 448,
+static_assert(sizeof(Particles) == 400,
               "Particles gained or lost a member: list it in PARTICLE_ARRAYS and resize, then update this size");
 #endif
 

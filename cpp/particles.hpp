@@ -24,7 +24,9 @@ struct Particles {
   // isentropic, else u; its prediction to the current time, and its rate.
   ScalarArray thermal, thermal_pred, dthermal;
   ScalarArray u;             // specific internal energy at the current time
-  ScalarArray rho, fball, omega, pressure, sound, divv, curlv, balsara;
+  // (Pressure, sound speed and the Balsara factor are functions of these, taken
+  // where they are read: particle_thermo in hydro.hpp.)
+  ScalarArray rho, fball, omega, divv, curlv;
   ScalarArray rho_gm1;       // rho^(gamma - 1) of the isentropic gas (1 otherwise), set with rho
   ScalarArray dt_courant, dt_accel;
   IntArray rung;
@@ -49,13 +51,14 @@ struct Particles {
   void list_flags();
 };
 
-// What a base step returns to on a fault or a stop: the arrays the step writes
-// and reads back. The rest are functions of these at the step's synchronised
-// start (vpred = vel, thermal_pred = thermal; rho^(gamma-1), u, P, c and the
-// Balsara factor from rho and thermal), derived again by the caller, as a
-// checkpoint's restore derives them; mass and iorder are not written within a
-// step (only a sort between steps moves them), so they are not copied either:
-// 150 bytes a particle, where a whole copy of the particles was 246.
+// What a base step returns to on a fault or a stop (kept only with
+// Config::keep_step_start): the arrays the step writes and reads back. The rest
+// are functions of these at the step's synchronised start (vpred = vel,
+// thermal_pred = thermal; rho^(gamma-1) and u from rho and thermal), derived
+// again by the caller, as a checkpoint's restore derives them; mass and iorder
+// are not written within a step (only a sort between steps moves them), so they
+// are not copied either: 150 bytes a particle, where a whole copy of the
+// particles is 222.
 struct SavedState {
   Vec3Array pos, vel, acc;
   ScalarArray thermal, dthermal, rho, fball, omega, divv, curlv, dt_courant, dt_accel;

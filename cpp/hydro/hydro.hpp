@@ -23,16 +23,25 @@ struct SignalVelocity {
   double alone(double c) const { return c_factor * c; }
 };
 
-// u, P, c and the Balsara factor of particle i from its predicted thermal
-// variable, at the density of its last density pass.
+// u of particle i from its predicted thermal variable, at the density of its
+// last density pass.
 inline void update_thermo(Particles& p, const IdealGas& eos, int64_t i) {
-  const double u = eos.u_from_thermal_f(p.thermal_pred[i], p.rho_gm1[i]);
-  p.u[i] = u;
-  p.pressure[i] = eos.pressure(p.rho[i], u);
-  p.sound[i] = eos.sound_speed(u);
+  p.u[i] = eos.u_from_thermal_f(p.thermal_pred[i], p.rho_gm1[i]);
+}
+
+// Pressure, sound speed and the Balsara factor of particle i, from its u and
+// its last density pass: not stored (24 bytes a particle), taken where read.
+struct ParticleThermo {
+  double P, c, balsara;
+};
+inline ParticleThermo particle_thermo(const Particles& p, const IdealGas& eos, int64_t i) {
+  ParticleThermo t;
+  t.P = eos.pressure(p.rho[i], p.u[i]);
+  t.c = eos.sound_speed(p.u[i]);
   // Balsara (1995) switch: ~1 in compression, ~0 in shear.
   const double adiv = std::fabs(p.divv[i]);
-  p.balsara[i] = adiv / (adiv + p.curlv[i] + 1e-4 * p.sound[i] / (0.5 * p.fball[i]) + 1e-300);
+  t.balsara = adiv / (adiv + p.curlv[i] + 1e-4 * t.c / (0.5 * p.fball[i]) + 1e-300);
+  return t;
 }
 
 // A particle's density sums over its neighbours, or one neighbour's terms of
@@ -44,7 +53,7 @@ struct DensitySums {
 };
 
 // Particle i's rho, Omega, div v and |curl v| from its sums with support H
-// (C = C_d / H^d), then u, P, c and Balsara. too_large: H is held at its cap, where
+// (C = C_d / H^d), then u. too_large: H is held at its cap, where
 // the kernel-number condition does not hold and Omega is taken as 1.
 inline void finish_density(Particles& p, const IdealGas& eos, int64_t i, DensitySums<> s, double H, double C, int dim,
                            bool too_large) {

@@ -4,6 +4,8 @@
 #pragma once
 #include <cstddef>
 
+#include "hydro/eos.hpp"
+#include "hydro/hydro.hpp"
 #include "hydro/kernels.hpp"
 #include "particles.hpp"
 
@@ -65,7 +67,8 @@ inline PairSide<T> side_of(Field field, bool need_u_P, bool need_balsara) {
 }
 
 // Particle i's record.
-inline ForceRecord force_record(const Particles& p, const Kernel& K, int64_t i) {
+inline ForceRecord force_record(const Particles& p, const Kernel& K, const IdealGas& eos, int64_t i) {
+  const ParticleThermo t = particle_thermo(p, eos, i);
   ForceRecord r;
   for (int k = 0; k < 3; ++k) { r.x[k] = p.pos(i, k); r.v[k] = p.vpred(i, k); }
   r.m = p.mass[i];
@@ -73,11 +76,11 @@ inline ForceRecord force_record(const Particles& p, const Kernel& K, int64_t i) 
   r.H = p.fball[i];
   r.iH = 1.0 / r.H;
   r.gradC = K.norm * K.inv_pow(r.H) * r.iH;
-  r.P_over_Omega_rho2 = p.pressure[i] / (p.omega[i] * p.rho[i] * p.rho[i]);
-  r.c = p.sound[i];
+  r.P_over_Omega_rho2 = t.P / (p.omega[i] * p.rho[i] * p.rho[i]);
+  r.c = t.c;
   r.u = p.u[i];
-  r.P = p.pressure[i];
-  r.balsara = p.balsara[i];
+  r.P = t.P;
+  r.balsara = t.balsara;
   return r;
 }
 

@@ -380,6 +380,17 @@ void Simulation::set_vel(const Vec3Array& vel) {
   next_rung_ready_ = false;
 }
 
+ScalarArray Simulation::thermo(Thermo which) const {
+  const int64_t n = p_.size();
+  ScalarArray out(n);
+#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
+  for (int64_t i = 0; i < n; ++i) {
+    const ParticleThermo t = particle_thermo(p_, eos_, i);
+    out[i] = which == Thermo::PRESSURE ? t.P : which == Thermo::SOUND ? t.c : t.balsara;
+  }
+  return out;
+}
+
 void Simulation::derive_thermo() {
   const int64_t n = p_.size();
   p_.vpred = p_.vel;

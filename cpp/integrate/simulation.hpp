@@ -80,6 +80,9 @@ class Simulation {
   void restore(double time, int64_t steps);
 
   Particles& particles() { return p_; }
+  // Each particle's pressure, sound speed or Balsara factor (particle_thermo), in a fresh array.
+  enum class Thermo { PRESSURE, SOUND, BALSARA };
+  ScalarArray thermo(Thermo which) const;
   const Config& config() const { return cfg_; }
   const ForceBlocks& force_blocks() const { return force_scratch_.blocks; }  // the symmetric pass's last plan
   int64_t drift_walks() const { return drift_.walks; }  // lazy drifts replayed for a support grown past its batch

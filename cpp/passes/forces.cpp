@@ -238,12 +238,12 @@ ForceResult compute_forces(Particles& p, NeighbourLists& nb, const CellList& cel
   ForceRecord* rec = scratch.records.data();
   const int64_t nlist = (int64_t)p.density_list.size();
 #pragma omp parallel for schedule(static) if (nlist > PARALLEL_MIN)
-  for (int64_t q = 0; q < nlist; ++q) rec[p.density_list[q]] = force_record(p, K, p.density_list[q]);
+  for (int64_t q = 0; q < nlist; ++q) rec[p.density_list[q]] = force_record(p, K, eos, p.density_list[q]);
   // And of the few particles a grown support took in beyond the marked ones: else
   // their records are whatever an earlier pass left (old positions, or none at all
   // in an engine restored from a checkpoint).
   for (const auto& u : nb.unmarked)
-    for (uint32_t j : u) rec[j] = force_record(p, K, j);
+    for (uint32_t j : u) rec[j] = force_record(p, K, eos, j);
   return with_kernel_type(K.type, [&](auto kt) {
     constexpr int KT = decltype(kt)::value;
     return symmetric ? force_loop_symmetric<KT>(p, nb, cells, cfg, eos, scratch) : force_loop<KT>(p, nb, cfg, eos, scratch);

@@ -146,14 +146,15 @@ class Simulation:
     rho: Float64Array
     fball: Float64Array       # support radius 2h
     omega: Float64Array       # grad-h factor
-    pressure: Float64Array
-    sound: Float64Array
     divv: Float64Array
     curlv: Float64Array
     dent: Float64Array        # d(ent)/dt
     ent: Float64Array         # the thermal variable: A = P / rho^gamma when isentropic, else u
     dt_courant: Float64Array
     dt_accel: Float64Array
-    balsara: Float64Array
     rung: npt.NDArray[np.int32]
     iorder: npt.NDArray[np.int64]   # each particle's index in the input
+    # Functions of the arrays above (from u, rho, div v, |curl v|, fball), each read a fresh copy.
+    pressure: Float64Array
+    sound: Float64Array
+    balsara: Float64Array

@@ -175,9 +175,10 @@ def checkpoint_path(s: RunSettings) -> Path:
     return Path(s.outname + outputs.CHECKPOINT_SUFFIX)
 
 
-# Every per-particle array of the engine at a synchronised point, internal order.
-CHECKPOINT_ARRAYS = ("pos", "vel", "acc", "mass", "u", "rho", "fball", "omega", "pressure", "sound", "divv",
-                     "curlv", "balsara", "dent", "ent", "dt_courant", "dt_accel", "rung", "iorder")
+# Every per-particle array the engine stores at a synchronised point, internal order
+# (pressure, sound speed and the Balsara factor are functions of these).
+CHECKPOINT_ARRAYS = ("pos", "vel", "acc", "mass", "u", "rho", "fball", "omega", "divv", "curlv", "dent", "ent",
+                     "dt_courant", "dt_accel", "rung", "iorder")
 
 
 def file_digest(path: Path) -> str:
