@@ -56,7 +56,8 @@ def command(parfile, overrides, sets, dialect, threads, restart, engine_cmd, cod
     nSteps = 0 only computes density, smoothing length and temperature and
     writes {achOutName}.00000. Ctrl-C or SIGTERM stops the run at the end of the
     step under way (between substeps with bSphKeepStepStart = 1), checkpoints the
-    last finished step and exits with 130 or 143 (a second one ends it at once); --restart continues it, and refuses if the parameters or
+    last finished step and exits with 130 or 143 (a second one ends it at once);
+    --restart continues it, and refuses if the parameters or
     the IC changed. A run holds the output folder's .lockfile (pkdgrav3's):
     a second run into the folder is refused while it lives, and a lockfile left
     by a killed run refuses a new one unless bOverwrite = 1 or --restart.
