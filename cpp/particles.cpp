@@ -49,8 +49,8 @@ void Particles::list_active() {
 constexpr auto PARTICLE_ARRAYS = std::make_tuple(
     &Particles::pos, &Particles::vel, &Particles::acc, &Particles::vpred, &Particles::mass, &Particles::thermal,
     &Particles::thermal_pred, &Particles::dthermal, &Particles::u, &Particles::rho, &Particles::fball, &Particles::omega,
-    &Particles::divv, &Particles::curlv, &Particles::rho_gm1, &Particles::dt_courant, &Particles::dt_accel, &Particles::rung, &Particles::iorder,
-    &Particles::active, &Particles::needs_density);
+    &Particles::divv, &Particles::curlv, &Particles::rho_gm1, &Particles::dt_courant, &Particles::dt_accel,
+    &Particles::rung, &Particles::iorder, &Particles::active, &Particles::needs_density);
 
 #if defined(__x86_64__) && defined(__GLIBCXX__)
 static_assert(sizeof(Particles) == 400,

@@ -1,5 +1,5 @@
 // Per-particle hydrodynamics around the pair sums: what the density sums become
-// (rho, Omega, div v, |curl v|, then u, P, c and the Balsara factor), the signal
+// (rho, Omega, div v, |curl v|, then u; P, c and the Balsara factor where read), the signal
 // velocity, and the time-step criteria (Courant and acceleration), as pkdgrav3's
 // NewSPH has them.
 #pragma once

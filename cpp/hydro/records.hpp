@@ -4,8 +4,7 @@
 #pragma once
 #include <cstddef>
 
-#include "hydro/eos.hpp"
-#include "hydro/hydro.hpp"
+#include "hydro/hydro.hpp"  // particle_thermo (and IdealGas)
 #include "hydro/kernels.hpp"
 #include "particles.hpp"
 

@@ -486,11 +486,9 @@ StepStats Simulation::step(double dDelta) {
 // (its start not kept) where it is, the engine then refusing to go on from there.
 void Simulation::stop_if_interrupted(const BaseStep& b) {
   if (!interrupted || !interrupted()) return;
-  const bool kept = saved_valid_;
   restore_saved();
   throw StepInterrupted("step " + std::to_string(steps_ + 1) + " interrupted after " +
-                        std::to_string(b.st.substeps) + " substeps" +
-                        (kept ? "" : ", its start not kept: the state is mid-step"));
+                        std::to_string(b.st.substeps) + " substeps");
 }
 
 // A base step that needs more than max_substeps substeps is a fault, named by

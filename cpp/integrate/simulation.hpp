@@ -115,7 +115,7 @@ class Simulation {
   StepStats end_step(BaseStep& b);
   void restore_saved();  // back to the state at the start of the base step, if kept
   void require_step_end(const char* what) const;  // no step was left mid-way
-  // vpred, thermal_pred, rho^(gamma-1), u, P, c and Balsara from the saved or checkpointed
+  // vpred, thermal_pred, rho^(gamma-1) and u from the saved or checkpointed
   // arrays, at a synchronised point (the same bits as the passes that wrote them).
   void derive_thermo();
   void restore_and_throw(const std::string& msg);
