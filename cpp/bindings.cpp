@@ -170,7 +170,6 @@ void bind_simulation(py::module_& m) {
       .def_readonly("density_interactions", &Simulation::density_interactions)
       .def_readonly("force_interactions", &Simulation::force_interactions)
       .def_readonly("symmetric_force_passes", &Simulation::symmetric_force_passes)
-      .def_readonly("symmetric_partial_passes", &Simulation::symmetric_partial_passes)
       .def_readonly("symmetric_three_colour_passes", &Simulation::symmetric_three_colour_passes)
       .def_readonly("symmetric_tail_particles", &Simulation::symmetric_tail_particles)
       .def_readonly("particle_updates", &Simulation::particle_updates)

@@ -34,7 +34,7 @@ struct Config {
   bool pin_threads = true;     // taking every core: each thread on its own core for a step (thread_placement.hpp)
   bool simd = true;            // vector kernels where the CPU has them (false: the scalar loops, for tests)
   bool lazy_drift = true;      // drift only the cells a substep reads (false: every particle, for tests)
-  bool symmetric_forces = true;  // most particles active: each pair once, for both (false: each its own, for tests)
+  bool symmetric_forces = true;  // every particle active: each pair once, for both (false: each its own, for tests)
   double cell_skin = 0.25;     // drift allowed before a substep rebuilds its cells, in cell widths (0: every substep)
 };
 

@@ -1,10 +1,9 @@
 """The symmetric force pass (cpp/force_blocks.hpp, cpp/forces.cpp): with every particle
-active, or most of those a substep lists, each pair (with an active side) is evaluated
-once, by the particle with the larger support, and its terms are added to both, block by
-block, each after its neighbours of earlier colours. It must give what each particle's
-own sum gives, to round-off, count the same interactions, give the same bits on any
-number of threads, and its serial tail (supports too large for the blocks) must do the
-same."""
+active, each pair is evaluated once, by the particle with the larger support, and its terms
+are added to both, block by block, each after its neighbours of earlier colours. It must
+give what each particle's own sum gives, to round-off, count the same interactions, give
+the same bits on any number of threads, and its serial tail (supports too large for the
+blocks) must do the same."""
 import numpy as np
 import pytest
 
@@ -135,37 +134,3 @@ def test_symmetric_pass_gives_the_same_bits_on_one_two_and_three_threads(n, box,
         first = runs[0].get(name)
         for other in runs[1:]:
             assert np.array_equal(first, other.get(name)), name
-
-
-def slab_gas(seed, n, hot_share, hot_factor):
-    """A 3D gas whose slab x < hot edge (hot_share of the box) is hot_factor times hotter:
-    its steps are shorter, so many substeps between full ones have most particles active."""
-    rng = np.random.default_rng(seed)
-    pos = rng.random((n, 3)) - 0.5
-    vel = rng.normal(0, 0.01, (n, 3))
-    mass = np.full(n, 1.0 / n)
-    u = np.where(pos[:, 0] < hot_share - 0.5, hot_factor, 1.0)
-    return pos, vel, mass, u
-
-
-@pytest.mark.parametrize("hot_share,hot_factor", [(0.75, 4.0), (0.8, 100.0)])
-def test_symmetric_pass_in_substeps_with_inactive_particles(hot_share, hot_factor):
-    """Substeps with most listed particles active take the symmetric pass too: each pair
-    with an active side once, the active particles' sums kept. The hotter slab's rungs lie
-    many below the rest's, so the limiter wakes neighbours between full substeps. The run
-    stays the per-particle pass's to round-off, on the same rungs, with the same
-    interactions counted."""
-    pos, vel, mass, u = slab_gas(7, 24000, hot_share, hot_factor)
-    runs = []
-    for symmetric in (True, False):
-        cfg = EngineConfig(dim=3, kernel=0, n_smooth=16.0, alpha=1.0, beta=2.0, threads=2, symmetric_forces=symmetric)
-        runs.append(run(pos, vel, mass, u, cfg, 2))
-    (a, ra), (b, rb) = runs
-    assert a.raw.symmetric_partial_passes >= 10 and b.raw.symmetric_force_passes == 0
-    assert a.raw.symmetric_force_passes < sum(r.substeps for r in ra)  # and the others per particle
-    assert max(len(r.rung_histogram) for r in ra) >= 5
-    assert [r.rung_histogram for r in ra] == [r.rung_histogram for r in rb]
-    assert [r.force_interactions for r in ra] == [r.force_interactions for r in rb]
-    for name in ("pos", "vel", "rho", "fball", "u", "acc"):
-        x, y = a.get(name), b.get(name)
-        assert np.max(np.abs(x - y)) <= 1e-11 * np.max(np.abs(x)), name

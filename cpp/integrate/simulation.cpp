@@ -424,10 +424,8 @@ void Simulation::force_pass(const char* when) {
     res = sph::compute_forces(p_, nb_, cells_, kernel_, cfg_, eos_, force_scratch_);
   }
   force_interactions += res.interactions;
-  scatter_built_ = res.tail < 0;
   if (res.tail >= 0) {
     ++symmetric_force_passes;
-    symmetric_partial_passes += res.updates < p_.size();
     symmetric_three_colour_passes += res.colours % 3 == 0;
     symmetric_tail_particles += res.tail;
   }
@@ -577,7 +575,8 @@ int64_t Simulation::substep(BaseStep& b, int64_t T, bool first) {
   force_pass("forces");
   const bool base_end = Tn == BaseStep::TICKS;
   close_steps(b, Tn, base_end);
-  // (With every particle active there is none to wake.)
+  // (With every particle active there is none to wake, and the symmetric force
+  // pass builds no scatter.)
   if (cfg_.rung_limiter && !base_end && nactive < n) wake_neighbours(b, Tn);
   ++b.st.substeps;
   return Tn;
@@ -708,41 +707,28 @@ void Simulation::close_steps(BaseStep& b, int64_t Tn, bool base_end) {
 
 // Wake-up (Saitoh & Makino 2009): an inactive neighbour more than two rungs
 // above an active particle has its step cut short to end on the limiter's grid,
-// its opening kick corrected to the shorter step. The neighbours (r < max(H_i,
-// H_j)) are those of the active particles' lists (r < H_i) and of their scatter
-// lists (H_i <= r < H_j); where the force pass was symmetric and built none,
-// those whose own lists (r < H_j) hold an active particle: every inactive
-// neighbour is in density_list.
+// its opening kick corrected to the shorter step.
 void Simulation::wake_neighbours(BaseStep& b, int64_t Tn) {
-  auto wake = [&](int64_t i, int64_t j) {
-    const int floor_rung = (int)p_.rung[i] - 2;
-    if (floor_rung <= 0 || p_.active[j] || (int)p_.rung[j] >= floor_rung) return;
-    const int64_t L = BaseStep::len(floor_rung);
-    const int64_t end = (Tn / L + 1) * L;  // the next end a rung floor_rung step can have
-    if (end >= b.t_end[j]) return;
-    b.ends.move((uint32_t)j, b.t_end[j], end);
-    const double cut = 0.5 * (b.time(b.t_end[j] - b.t_start[j]) - b.time(end - b.t_start[j]));
-    kick(p_, j, -cut);
-    speeds_.touch(cells_, j);
-    b.t_end[j] = end;
-    p_.rung[j] = floor_rung;
-  };
-  int top = 0;  // the highest floor an active particle sets
-  for (uint32_t i : p_.active_list) top = std::max(top, (int)p_.rung[i] - 2);
-  if (top <= 0) return;
   const int64_t nactive = (int64_t)p_.active_list.size();
   for (int64_t k = 0; k < nactive; ++k) {
-    const uint32_t i = p_.active_list[k];
-    if ((int)p_.rung[i] <= 2) continue;
-    for (uint32_t j : nb_.gather(i)) wake(i, j);
-    if (scatter_built_)
-      for (int64_t s = nb_.scatter_start[k]; s < nb_.scatter_start[k + 1]; ++s) wake(i, nb_.scatter[s]);
+    const int64_t i = p_.active_list[k];
+    const int floor_rung = (int)p_.rung[i] - 2;
+    if (floor_rung <= 0) continue;
+    auto wake = [&](int64_t j) {
+      if (p_.active[j] || (int)p_.rung[j] >= floor_rung) return;
+      const int64_t L = BaseStep::len(floor_rung);
+      const int64_t end = (Tn / L + 1) * L;  // the next end a rung floor_rung step can have
+      if (end >= b.t_end[j]) return;
+      b.ends.move((uint32_t)j, b.t_end[j], end);
+      const double cut = 0.5 * (b.time(b.t_end[j] - b.t_start[j]) - b.time(end - b.t_start[j]));
+      kick(p_, j, -cut);
+      speeds_.touch(cells_, j);
+      b.t_end[j] = end;
+      p_.rung[j] = floor_rung;
+    };
+    for (uint32_t j : nb_.gather(i)) wake(j);
+    for (int64_t s = nb_.scatter_start[k]; s < nb_.scatter_start[k + 1]; ++s) wake(nb_.scatter[s]);
   }
-  if (scatter_built_) return;
-  for (uint32_t j : p_.density_list)
-    if (!p_.active[j] && (int)p_.rung[j] < top)
-      for (uint32_t i : nb_.gather(j))
-        if (p_.active[i]) wake(i, j);
 }
 
 // The step's statistics, the next step's rungs while this step's lists are

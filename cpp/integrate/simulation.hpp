@@ -91,11 +91,9 @@ class Simulation {
   // Polled between substeps on the calling thread (a signal check): true stops the step.
   std::function<bool()> interrupted;
   int64_t density_interactions = 0, force_interactions = 0, particle_updates = 0;
-  // Force passes that took the symmetric loop, those of them in a substep with
-  // inactive particles, those whose blocks had three colours along some axis, and
-  // the particles their serial tails handled.
-  int64_t symmetric_force_passes = 0, symmetric_partial_passes = 0, symmetric_three_colour_passes = 0,
-          symmetric_tail_particles = 0;
+  // Force passes that took the symmetric loop, those of them whose blocks had three
+  // colours along some axis, and the particles their serial tails handled.
+  int64_t symmetric_force_passes = 0, symmetric_three_colour_passes = 0, symmetric_tail_particles = 0;
 
  private:
   void rebuild_cells();
@@ -140,7 +138,6 @@ class Simulation {
   // only a checkpoint's restore makes it one a step can start from.
   int64_t left_mid_step_ = 0;  // that step's number (0: none)
   NeighbourLists nb_;
-  bool scatter_built_ = false;  // the last force pass built nb_'s scatter lists (it was per particle)
   ForceScratch force_scratch_;
   CellList cells_;
   Drift drift_;        // the drifts cells owe within a base step (empty between steps)

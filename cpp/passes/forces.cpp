@@ -23,11 +23,6 @@ void store_force(Particles& p, const Config& cfg, const IdealGas& eos, int64_t i
   set_criteria(p, cfg, i, H, max_signal);
 }
 
-// The share of density_list active from which the symmetric pass is taken. Below
-// it, most pairs it hands over have one active side, and its both-sided terms cost
-// more than force_loop's one-sided ones.
-constexpr double SYMMETRIC_ACTIVE_SHARE = 0.5;
-
 // The vector loop for these settings (BOTH: the symmetric pass's), chosen once per force pass.
 template <int KT, bool BOTH>
 PairSumsFn pair_sums_for(const PairSettings& s) {
@@ -148,42 +143,14 @@ int64_t handled_pairs(const NeighbourLists::Span list, uint32_t i, const double*
   return m;
 }
 
-// handled_pairs in a substep with inactive particles: of those pairs, the ones
-// with an active side; and, for active i, every j with no list of its own (outside
-// density_list: i's support grew in its solve past the marked one), whose pair no
-// other list holds (the marking took every j with r < H_j, so such j have H_j <= r
-// < H_i and i owns them: but for a tie). Counts the active j kept in active_j.
-int64_t handled_pairs_partial(const NeighbourLists::Span list, uint32_t i, const Particles& p, uint32_t* out,
-                              int64_t& active_j) {
-  const double* fball = p.fball.data();
-  const uint8_t* active = p.active.data();
-  const uint8_t* listed = p.needs_density.data();
-  const double Hi = fball[i];
-  const bool ai = active[i];
-  const int64_t n = (int64_t)list.size();
-  int64_t m = 0, na = 0;
-  for (int64_t c = 0; c < n; ++c) {
-    const uint32_t j = list.b[c];
-    const bool owns = (fball[j] < Hi) | ((fball[j] == Hi) & (j > i));
-    const bool keep = ai ? owns | !listed[j] : owns & (active[j] != 0);
-    out[m] = j;
-    m += keep;
-    na += keep & (active[j] != 0);
-  }
-  active_j += na;
-  return m;
-}
-
-// Each pair once (handled_pairs), its terms added to both particles, block by
-// block, each after its neighbours of earlier colours (neighbours/force_blocks.hpp).
-// Half the pair evaluations of force_loop, and no scatter lists. In a substep with
-// inactive particles, the particles of density_list (the only ones with lists)
-// hand over the pairs with an active side, and the active particles' sums are kept.
+// Every particle active: each pair once (handled_pairs), its terms added to both
+// particles, block by block, each after its neighbours of earlier colours
+// (neighbours/force_blocks.hpp). Half the pair evaluations of force_loop, and no
+// scatter lists.
 template <int KT>
 ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const CellList& cells, const Config& cfg,
                                  const IdealGas& eos, ForceScratch& scratch) {
-  const int64_t n = p.size(), nactive = (int64_t)p.active_list.size();
-  const bool partial = nactive < n;
+  const int64_t n = p.size();
   const PairSettings s(cfg);
   const PairSumsFn pair_sums = pair_sums_for<KT, true>(s);
   const ForceBlocks& fb = scratch.blocks;
@@ -199,9 +166,7 @@ ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const C
       const ForceRecord& a = rec[i];
       const NeighbourLists::Span own = nb.gather(i);
       if (nbrs.size() < own.size() + 8) nbrs.resize(2 * (own.size() + 8));  // never shrunk: no refills
-      int64_t active_j = 0;
-      int64_t m = partial ? handled_pairs_partial(own, i, p, nbrs.data(), active_j)
-                          : handled_pairs(own, i, p.fball.data(), nbrs.data());
+      int64_t m = handled_pairs(own, i, p.fball.data(), nbrs.data());
       while (m % 8) nbrs[m++] = i;  // r = 0 lanes: nothing on either side
       LanePairSums lanes(s.signal.alone(a.c));
       pair_sums(a, rec, nbrs.data(), m, p.rung.data(), cfg.box, s, lanes, OtherSide{totals, p.rung[i]});
@@ -212,9 +177,7 @@ ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const C
       t.du += LanePairSums::sum(lanes.du);
       t.signal = std::max(t.signal, LanePairSums::max(lanes.signal));
       t.rung = std::max(t.rung, LanePairSums::max(lanes.rung));
-      // As many as the two particles' own loops (in a partial substep, the active
-      // sides': coincident particles aside, which count there and not here).
-      interactions += partial ? (p.active[i] ? lanes.count : 0) + active_j : 2 * lanes.count;
+      interactions += 2 * lanes.count;  // as many as the two particles' own loops
     };
 #pragma omp for schedule(static)
     for (int64_t i = 0; i < n; ++i) {
@@ -228,41 +191,39 @@ ForceResult force_loop_symmetric(Particles& p, const NeighbourLists& nb, const C
         const int64_t c = fb.cells[t];
         for (int64_t q = cells.start[c]; q < cells.start[c + 1]; ++q) {
           const uint32_t i = (uint32_t)cells.index[q];
-          if (p.fball[i] <= fb.H_split && p.needs_density[i]) handle(i);  // (the rest are the tail's)
+          if (p.fball[i] <= fb.H_split) handle(i);  // (the rest are the tail's)
         }
       }
 #pragma omp barrier
 #pragma omp single
     for (uint32_t i : scratch.tail) handle(i);
 #pragma omp for schedule(static)
-    for (int64_t k = 0; k < nactive; ++k) {
-      const int64_t i = partial ? (int64_t)p.active_list[k] : k;
+    for (int64_t i = 0; i < n; ++i) {
       const PairTotals& t = totals[i];
       store_force(p, cfg, eos, i, rec[i].H, t.a[0], t.a[1], t.a[2], t.du, t.signal);
       scratch.max_nb_rung[i] = (int8_t)t.rung;
     }
   }
-  return {interactions, nactive, (int64_t)scratch.tail.size(), fb.colours};
+  return {interactions, n, (int64_t)scratch.tail.size(), fb.colours};
 }
-// Whether this pass can take the symmetric loop: the vector loops on, most of
-// the listed particles active (SYMMETRIC_ACTIVE_SHARE), and blocks for the grid
-// with few supports too large for them. Decided by the particles alone, never by
-// the thread count.
+// Whether this pass can take the symmetric loop: every particle active, the
+// vector loops on, and blocks for the grid with few supports too large for them.
+// Decided by the particles alone, never by the thread count.
 bool plan_symmetric(const Particles& p, const CellList& cells, const Config& cfg, ForceScratch& scratch) {
-  const int64_t n = p.size(), nlisted = (int64_t)p.density_list.size();
-  if (!cfg.symmetric_forces || !cfg.simd || n >= (int64_t(1) << 31) ||
-      (double)p.active_list.size() < SYMMETRIC_ACTIVE_SHARE * (double)nlisted)
+  const int64_t n = p.size();
+  if (!cfg.symmetric_forces || !cfg.simd || n >= (int64_t(1) << 31) || (int64_t)p.active_list.size() != n ||
+      (int64_t)p.density_list.size() != n)
     return false;
   const double* fball = p.fball.data();
   double H_max = 0.0;
-#pragma omp parallel for reduction(max : H_max) schedule(static) if (nlisted > PARALLEL_MIN)
-  for (int64_t q = 0; q < nlisted; ++q) H_max = std::max(H_max, fball[p.density_list[q]]);
+#pragma omp parallel for reduction(max : H_max) schedule(static) if (n > PARALLEL_MIN)
+  for (int64_t i = 0; i < n; ++i) H_max = std::max(H_max, fball[i]);
   ForceBlocks& fb = scratch.blocks;
   fb.plan(cells, H_max);
   if (!fb.usable) return false;
   // (A NaN support too, so that no particle is skipped.)
-  indices_where(n, scratch.tail, [&](int64_t i) { return p.needs_density[i] && !(fball[i] <= fb.H_split); });
-  return (int64_t)scratch.tail.size() * 16 <= nlisted;  // they run on one thread
+  indices_where(n, scratch.tail, [&](int64_t i) { return !(fball[i] <= fb.H_split); });
+  return (int64_t)scratch.tail.size() * 16 <= n;  // they run on one thread
 }
 
 }  // namespace

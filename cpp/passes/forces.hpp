@@ -34,7 +34,7 @@ struct ForceScratch {
   std::vector<ForceRecord> records;
   std::vector<int8_t> max_nb_rung;
   ScatterScratch scatter;
-  // The symmetric pass (most particles active): its blocks, the particles whose
+  // The symmetric pass (every particle active): its blocks, the particles whose
   // supports are too large for them (handled after, on one thread, in index
   // order), and each particle's totals as the pairs come.
   ForceBlocks blocks;

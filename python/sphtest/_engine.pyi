@@ -133,7 +133,6 @@ class Simulation:
     density_interactions: int
     force_interactions: int
     symmetric_force_passes: int
-    symmetric_partial_passes: int
     symmetric_three_colour_passes: int
     symmetric_tail_particles: int
     particle_updates: int
