@@ -227,12 +227,15 @@ def test_alternated_cases_keep_their_own_thread_counts():
     assert len(two["core_imbalance_per_round"]) == 2
     assert all(x is None or x >= 1.0 for x in two["core_imbalance_per_round"])
     assert one["interactions_per_update"]["median"] == pytest.approx(two["interactions_per_update"]["median"])
-    # The phases split the engine's own step time, a little under the wall time around
-    # the binding's call: over all rounds they sum to just under the rounds' mean cost.
+    # The phases split the engine's own step time, which lies within the wall time around
+    # the binding's call: over all rounds they sum to at most the costliest round's cost.
+    # How far under depends on the host (the call's own overhead took 12 % on a loaded
+    # one), so the lower bound only catches a phase lost or a wrong unit.
     for row in (one, two):
         phases = row["phase_us_per_update"]
         assert set(phases) == {"cells", "marking", "density", "forces", "integrate"}
-        assert 0.9 * min(row["per_round"]) <= sum(phases.values()) <= max(row["per_round"])
+        assert phases["density"] > 0 and phases["forces"] > 0
+        assert 0.5 * min(row["per_round"]) <= sum(phases.values()) <= max(row["per_round"])
 
 
 def test_core_speeds_pins_each_core_in_turn_and_restores_the_mask():
