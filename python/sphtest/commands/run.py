@@ -57,10 +57,10 @@ def command(parfile, overrides, sets, dialect, threads, restart, engine_cmd, cod
     writes {achOutName}.00000. Ctrl-C or SIGTERM stops the run at the end of the
     step under way (between substeps with bSphKeepStepStart = 1), checkpoints the
     last finished step and exits with 130 or 143 (a second one ends it at once);
-    --restart continues it, and refuses if the parameters or
-    the IC changed. A run holds the output folder's .lockfile (pkdgrav3's):
-    a second run into the folder is refused while it lives, and a lockfile left
-    by a killed run refuses a new one unless bOverwrite = 1 or --restart.
+    --restart continues it, and refuses if the parameters or the IC changed. A run
+    holds the output folder's .lockfile (pkdgrav3's): a second run into the folder
+    is refused while it lives, and a lockfile left by a killed run refuses a new one
+    unless bOverwrite = 1 or --restart.
 
     --code NAME runs it on another SPH code instead: the driver writes the IC and
     parameters in the code's formats beside the outputs, runs it in its own process

@@ -7,8 +7,8 @@ Reads ``achInFile``, runs ``nSteps`` base steps of ``dDelta``, writes
 SIGINT/SIGTERM stop the run at the end of the step under way and checkpoint it; with
 bSphKeepStepStart (the step's start kept) between substeps, within a substep's time, the
 step undone and the last finished one checkpointed. A second signal ends the process at
-once. The output folder is locked for the run (:mod:`.outputs`), and a
-checkpoint records what the run was, so ``--restart`` refuses a changed one.
+once. The output folder is locked for the run (:mod:`.outputs`), and a checkpoint
+records what the run was, so ``--restart`` refuses a changed one.
 """
 from __future__ import annotations
 
